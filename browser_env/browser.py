@@ -1,0 +1,133 @@
+"""Launching Debian's headless Chromium and serving task pages in a sandbox.
+
+Pages are served under a fake origin (``http://qweb.local/``) by Playwright
+request interception. Every other request is refused inside the browser, so a
+page can reach neither the network nor local files outside its folder.
+"""
+
+from __future__ import annotations
+
+import logging
+import mimetypes
+import os
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path, PurePosixPath
+from urllib.parse import unquote, urlsplit
+
+logger = logging.getLogger(__name__)
+
+ORIGIN = "http://qweb.local"
+DRIVER_JS = Path(__file__).with_name("js") / "driver.js"
+DEBIAN_CHROMIUM = "/usr/lib/chromium/chromium"
+
+# Flags that keep Chromium quiet on a closed network and fast when headless.
+CHROMIUM_ARGS = (
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-extensions",
+    "--disable-dev-shm-usage",
+    "--disable-features=Translate,MediaRouter,OptimizationHints",
+    # Defence in depth: even a request that escaped interception resolves nowhere.
+    "--host-resolver-rules=MAP * ~NOTFOUND",
+)
+
+
+class BrowserNotFoundError(RuntimeError):
+    """No Chromium binary could be found."""
+
+
+def find_chromium() -> str | None:
+    """Locate a Chromium binary: ``QWEB_CHROMIUM``, Debian's, then Playwright's.
+
+    Returns:
+        The path, or None to let Playwright use its own download.
+
+    Raises:
+        BrowserNotFoundError: when none of the three exists.
+    """
+    env = os.environ.get("QWEB_CHROMIUM")
+    if env:
+        if Path(env).is_file():
+            return env
+        raise BrowserNotFoundError(f"QWEB_CHROMIUM={env} does not exist")
+    if Path(DEBIAN_CHROMIUM).is_file():
+        return DEBIAN_CHROMIUM
+    own = _playwright_chromium()
+    if own is not None:
+        return None
+    raise BrowserNotFoundError(
+        "no Chromium found: set QWEB_CHROMIUM to a chromium binary, or install Debian's "
+        f"package (apt-get install chromium, which provides {DEBIAN_CHROMIUM}), or "
+        "run `playwright install chromium`"
+    )
+
+
+def _playwright_chromium() -> str | None:
+    cache = Path(os.environ.get("PLAYWRIGHT_BROWSERS_PATH", Path.home() / ".cache" / "ms-playwright"))
+    for candidate in sorted(cache.glob("chromium*/chrome-linux*/chrome")) if cache.is_dir() else []:
+        return str(candidate)
+    return shutil.which("chromium-playwright")
+
+
+def _safe_path(root: Path, url: str) -> Path | None:
+    """Map a URL under ORIGIN to a file under root, refusing any escape."""
+    parts = PurePosixPath(unquote(urlsplit(url).path)).parts[1:]
+    if any(p in ("..", "") or "\\" in p for p in parts):
+        return None
+    path = (root / Path(*parts)) if parts else root / "index.html"
+    try:
+        path.resolve().relative_to(root.resolve())
+    except ValueError:
+        return None
+    return path if path.is_file() else None
+
+
+@dataclass
+class Sandbox:
+    """The folders a context may serve from, each mounted under a URL prefix."""
+
+    mounts: dict[str, Path] = field(default_factory=dict)
+    blocked: list[str] = field(default_factory=list)
+
+    def handle(self, route) -> None:  # noqa: ANN001 - playwright Route
+        """Fulfil requests for mounted files; abort everything else."""
+        url = route.request.url
+        if url.startswith(ORIGIN + "/"):
+            rest = url[len(ORIGIN) :]
+            for prefix, root in self.mounts.items():
+                if rest.startswith(prefix + "/"):
+                    path = _safe_path(root, rest[len(prefix) :])
+                    if path is not None:
+                        ctype = mimetypes.guess_type(path.name)[0] or "application/octet-stream"
+                        route.fulfill(status=200, body=path.read_bytes(), headers={"content-type": ctype})
+                        return
+        logger.debug("blocked request %s", url)
+        self.blocked.append(url)
+        if len(self.blocked) > 1000:
+            del self.blocked[:500]
+        route.abort("blockedbyclient")
+
+
+def launch_browser(playwright, headless: bool = True):  # noqa: ANN001, ANN201 - playwright types
+    """Launch Chromium with the sandbox flags."""
+    exe = find_chromium()
+    return playwright.chromium.launch(executable_path=exe, headless=headless, args=list(CHROMIUM_ARGS))
+
+
+def new_context(browser, sandbox: Sandbox, width: int = 340, height: int = 440):  # noqa: ANN001, ANN201
+    """A context that serves only the sandbox's mounts and injects the driver."""
+    ctx = browser.new_context(
+        viewport={"width": width, "height": height},
+        service_workers="block",
+        java_script_enabled=True,
+        accept_downloads=False,
+    )
+    ctx.route("**/*", sandbox.handle)
+    ctx.add_init_script(path=str(DRIVER_JS))
+    return ctx

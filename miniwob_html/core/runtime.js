@@ -1,0 +1,225 @@
+// qweb page runtime: one protocol for every bundled task page.
+//
+// A task page loads this file, then its own task script, which calls
+// `QWEB.defineTask({...})` (see docs/task-protocol.md). The runtime owns:
+//   - a seeded random generator (Math.random is replaced by it),
+//   - a virtual clock (Date, performance.now, timers) that advances only when
+//     the environment says so, so episodes never depend on the wall clock,
+//   - the episode lifecycle: reset(seed) -> instruction, finish() -> done,
+//   - goal items evaluated on the live DOM (potential = satisfied / total),
+//   - the oracle protocol (next action towards a goal item).
+(function () {
+  'use strict';
+
+  // ---------------------------------------------------------------- RNG --
+  function makeRng(seed) {
+    // mulberry32: small, fast, and identical in every JS engine.
+    let a = (seed >>> 0) || 0x9e3779b9;
+    const next = function () {
+      a = (a + 0x6d2b79f5) >>> 0;
+      let t = a;
+      t = Math.imul(t ^ (t >>> 15), t | 1);
+      t ^= t + Math.imul(t ^ (t >>> 7), t | 61);
+      return ((t ^ (t >>> 14)) >>> 0) / 4294967296;
+    };
+    next.int = function (lo, hi) { return lo + Math.floor(next() * (hi - lo)); };
+    next.choice = function (xs) { return xs[Math.floor(next() * xs.length)]; };
+    next.shuffle = function (xs) {
+      const out = xs.slice();
+      for (let i = out.length - 1; i > 0; i--) {
+        const j = Math.floor(next() * (i + 1));
+        const tmp = out[i]; out[i] = out[j]; out[j] = tmp;
+      }
+      return out;
+    };
+    next.sample = function (xs, k) { return next.shuffle(xs).slice(0, k); };
+    return next;
+  }
+
+  // -------------------------------------------------------- virtual clock --
+  const RealDate = Date;
+  const EPOCH_MS = RealDate.UTC(2026, 0, 15, 12, 0, 0);
+  const clock = { now: 0, timers: [], nextId: 1 };
+
+  function VirtualDate(...args) {
+    if (!(this instanceof VirtualDate)) return new RealDate(EPOCH_MS + clock.now).toString();
+    if (args.length === 0) return new RealDate(EPOCH_MS + clock.now);
+    return new RealDate(...args);
+  }
+  VirtualDate.prototype = RealDate.prototype;
+  VirtualDate.now = function () { return EPOCH_MS + clock.now; };
+  VirtualDate.UTC = RealDate.UTC;
+  VirtualDate.parse = RealDate.parse;
+  window.Date = VirtualDate;
+  if (window.performance) window.performance.now = function () { return clock.now; };
+
+  function addTimer(fn, delay, repeat, args) {
+    const id = clock.nextId++;
+    const ms = Math.max(0, Number(delay) || 0);
+    clock.timers.push({ id: id, at: clock.now + ms, every: repeat ? Math.max(1, ms) : 0, fn: fn, args: args });
+    return id;
+  }
+  function clearTimer(id) { clock.timers = clock.timers.filter(function (t) { return t.id !== id; }); }
+  window.setTimeout = function (fn, delay, ...args) { return addTimer(fn, delay, false, args); };
+  window.setInterval = function (fn, delay, ...args) { return addTimer(fn, delay, true, args); };
+  window.clearTimeout = clearTimer;
+  window.clearInterval = clearTimer;
+  window.requestAnimationFrame = function (fn) { return addTimer(function () { fn(clock.now); }, 16, false, []); };
+  window.cancelAnimationFrame = clearTimer;
+
+  function advanceClock(ms) {
+    const end = clock.now + Math.max(0, ms);
+    // Run due timers in time order; a timer may schedule more timers.
+    for (let guard = 0; guard < 10000; guard++) {
+      let due = null;
+      for (const t of clock.timers) if (t.at <= end && (due === null || t.at < due.at || (t.at === due.at && t.id < due.id))) due = t;
+      if (due === null) break;
+      clock.now = Math.max(clock.now, due.at);
+      if (due.every) due.at += due.every; else clearTimer(due.id);
+      if (typeof due.fn === 'function') due.fn(...due.args);
+    }
+    clock.now = end;
+  }
+
+  // ------------------------------------------------------------ episode --
+  let task = null;
+  const ep = {
+    seed: 0, fields: [], utterance: '', goal: [], done: false, success: false,
+    subset: null, clicked: new WeakSet(), error: null,
+  };
+
+  // Remember clicks so "this element was clicked" is a goal item visible in
+  // the DOM (data-qweb-clicked), which the potential and snapshots can read.
+  document.addEventListener('click', function (ev) {
+    const el = ev.target;
+    if (el && el.setAttribute && !ep.done) el.setAttribute('data-qweb-clicked', 'true');
+  }, true);
+
+  function fieldValue(key) {
+    for (const kv of ep.fields) if (kv[0] === key) return kv[1];
+    throw new Error('instruction has no field ' + JSON.stringify(key));
+  }
+
+  function normalise(s) { return String(s == null ? '' : s).replace(/\s+/g, ' ').trim(); }
+
+  function checkItem(item) {
+    const el = typeof item.selector === 'string' ? document.querySelector(item.selector) : null;
+    if (!el) return false;
+    switch (item.check) {
+      case 'clicked': return el.getAttribute('data-qweb-clicked') === 'true';
+      case 'value': return normalise(el.value) === normalise(item.equals);
+      case 'checked': return Boolean(el.checked) === Boolean(item.equals);
+      case 'selected': return Boolean(el.selected) === Boolean(item.equals);
+      case 'text': return normalise(el.textContent) === normalise(item.equals);
+      case 'class': return el.classList.contains(item.equals);
+      case 'attr': return el.getAttribute(item.name) === item.equals;
+      default: throw new Error('unknown goal check ' + JSON.stringify(item.check));
+    }
+  }
+
+  function activeItems() {
+    const all = ep.goal.map(function (_, i) { return i; });
+    return ep.subset === null ? all : ep.subset;
+  }
+
+  function goalStatus() {
+    const items = activeItems();
+    const ok = items.map(function (i) { return checkItem(ep.goal[i]); });
+    const n = ok.filter(Boolean).length;
+    return { satisfied: ok, potential: items.length ? n / items.length : 0, all: n === items.length };
+  }
+
+  function status() {
+    const g = goalStatus();
+    // Goal simulation: reaching the sub-goal ends the episode as a success.
+    if (!ep.done && ep.subset !== null && g.all) { ep.done = true; ep.success = true; }
+    return { done: ep.done, success: ep.success, potential: g.potential, satisfied: g.satisfied, time_ms: clock.now, error: ep.error };
+  }
+
+  const QWEB = {
+    version: 1,
+    makeRng: makeRng,
+    advanceClock: advanceClock,
+    normalise: normalise,
+    fieldValue: fieldValue,
+
+    /** Register the page's task; called once by the task script. */
+    defineTask: function (spec) {
+      for (const key of ['setup', 'oracleStep']) {
+        if (typeof spec[key] !== 'function') throw new Error('task is missing ' + key + '()');
+      }
+      task = spec;
+    },
+
+    /** The area element tasks render into (cleared on every reset). */
+    area: function () { return document.getElementById('area'); },
+
+    /** End the episode; success means every active goal item holds now. */
+    finish: function () {
+      if (ep.done) return;
+      ep.success = goalStatus().all;
+      ep.done = true;
+    },
+
+    /** Start an episode from a seed without reloading the page. */
+    reset: function (seed, options) {
+      if (task === null) throw new Error('page defined no task (QWEB.defineTask was never called)');
+      options = options || {};
+      clock.now = 0; clock.timers = []; clock.nextId = 1;
+      ep.seed = seed >>> 0; ep.done = false; ep.success = false; ep.error = null; ep.subset = null;
+      const rng = makeRng(ep.seed);
+      Math.random = rng;
+      const area = QWEB.area();
+      area.innerHTML = '';
+      area.className = '';
+      if (document.activeElement && document.activeElement.blur) document.activeElement.blur();
+      const instr = task.setup(rng, area, options) || {};
+      ep.fields = (instr.fields || []).map(function (kv) { return [String(kv[0]), String(kv[1])]; });
+      ep.utterance = String(instr.utterance || '');
+      ep.goal = (task.goal ? task.goal() : []).map(function (g) { return Object.assign({}, g); });
+      const query = document.getElementById('query');
+      if (query) query.textContent = ep.utterance;
+      if (Array.isArray(options.goal_subset)) {
+        for (const i of options.goal_subset) {
+          if (!(i >= 0 && i < ep.goal.length)) throw new Error('goal_subset index ' + i + ' out of range');
+        }
+        ep.subset = options.goal_subset.slice();
+      }
+      return QWEB.describe();
+    },
+
+    /** The instruction and goal of the current episode, as plain data. */
+    describe: function () {
+      return {
+        fields: ep.fields.map(function (kv) { return kv.slice(); }),
+        utterance: ep.utterance,
+        goal: ep.goal.map(function (g) {
+          return { selector: g.selector, check: g.check, equals: g.equals === undefined ? null : g.equals,
+            name: g.name || null, terminal: Boolean(g.terminal), field: g.field === undefined ? null : g.field };
+        }),
+        goal_subset: ep.subset,
+      };
+    },
+
+    status: status,
+
+    /**
+     * The oracle's next action, or null when nothing is left to do.
+     * `items` restricts it to some goal items; `finish` adds the task's
+     * closing action (a submit click) once those items hold.
+     * Returns {kind: 'click'|'type', element, field?}.
+     */
+    oracleAction: function (items, finish) {
+      if (ep.done) return null;
+      const which = items == null ? activeItems() : items;
+      for (const i of which) {
+        if (checkItem(ep.goal[i])) continue;
+        const a = task.oracleStep(i, ep.goal[i]);
+        if (a) return a;
+      }
+      if (finish !== false && task.oracleFinish) return task.oracleFinish() || null;
+      return null;
+    },
+  };
+  window.QWEB = QWEB;
+})();
