@@ -11,7 +11,21 @@
   let byRef = new Map();
   let nextRef = 0;
 
-  function resetRefs() { refOf = new WeakMap(); byRef = new Map(); nextRef = 0; }
+  function resetRefs() { refOf = new WeakMap(); byRef = new Map(); nextRef = 0; navigating = null; }
+
+  // Leaving the task page (a real link, a form submit, a new window) ends the
+  // episode; these listeners run last, after the page's own handlers.
+  let navigating = null;
+  window.addEventListener('click', function (ev) {
+    if (ev.defaultPrevented || !ev.target || !ev.target.closest) return;
+    const a = ev.target.closest('a[href]');
+    if (!a) return;
+    const to = new URL(a.getAttribute('href'), location.href);
+    if (a.target && a.target !== '_self') navigating = 'link opens a new window: ' + to.href;
+    else if (to.href.split('#')[0] !== location.href.split('#')[0]) navigating = 'link to ' + to.href;
+  }, false);
+  window.addEventListener('submit', function (ev) { if (!ev.defaultPrevented) navigating = 'form submitted'; }, false);
+  window.open = function (url) { navigating = 'window.open(' + String(url) + ')'; return null; };
 
   function refFor(el) {
     let r = refOf.get(el);
@@ -31,7 +45,7 @@
 
   function ownText(el) {
     let s = '';
-    for (const n of el.childNodes) if (n.nodeType === 3) s += n.nodeValue + ' ';
+    for (const n of el.childNodes) if (n.nodeType === 3) s += n.nodeValue;
     return s;
   }
 
@@ -176,7 +190,7 @@
       invalid = 'action raised: ' + (e && e.message ? e.message : String(e));
     }
     if (window.QWEB) window.QWEB.advanceClock(opts && opts.step_ms != null ? opts.step_ms : 100);
-    return Object.assign(observe(opts), { invalid: invalid });
+    return Object.assign(observe(opts), { invalid: invalid, navigated: navigating });
   }
 
   /** The oracle's next action as {kind, ref, field} (field: instruction index). */
@@ -213,7 +227,7 @@
    * read from markup alone).
    */
   function snapshot(opts) {
-    const tree = extract(Object.assign({}, opts || {}, { include_hidden: true }));
+    const tree = extract(Object.assign({}, opts || {}, { include_hidden: true, cap: 100000 }));
     const marked = [];
     for (const n of tree.elements) {
       const el = byRef.get(n.ref);

@@ -1,0 +1,283 @@
+"""The gymnasium environment: a task page in headless Chromium."""
+
+from __future__ import annotations
+
+import io
+import logging
+from typing import Any
+from urllib.parse import urldefrag
+
+import gymnasium as gym
+import numpy as np
+from playwright.sync_api import Error as PlaywrightError
+
+from browser_env.actions import ActionKind, WebAction
+from browser_env.browser import ORIGIN
+from browser_env.rewards import FAILURE_REWARD, potential_reward, task_reward
+from browser_env.session import PageScriptError, PageSession
+from browser_env.spaces import action_space, observation_space, to_element
+from browser_env.tasks import TaskSpec, get_task
+
+logger = logging.getLogger(__name__)
+
+_CONTEXT_GONE = ("Execution context was destroyed", "Target page, context or browser has been closed", "navigat")
+
+
+class WebEnv(gym.Env):
+    """A MiniWoB-style web task driven through a real headless Chromium.
+
+    ## Description
+    The page shows an instruction (a natural-language sentence and its ordered key/value
+    fields) and a small web form or widget. The agent must change the page so that it
+    matches the instruction's goal state (paper section 3).
+
+    ## Action Space
+    ``Dict(element=Discrete(element_cap), kind=Discrete(2), field=Discrete(max_fields))``:
+    click (kind 0) or type (kind 1) the value of instruction field ``field`` into the
+    element at index ``element`` of the current observation. A ``WebAction`` (by ref) is
+    also accepted. Actions on missing elements are invalid steps (penalty, no change).
+
+    ## Observation Space
+    ``Dict(utterance, fields, elements)``: see ``docs/observation.md``. ``elements`` is the
+    visible DOM tree under the task area in document order, capped at ``element_cap``.
+
+    ## Rewards
+    -0.1 per step; +1 on a step that ends the episode in success, -1 on one that ends in
+    failure (including the step limit). With ``dense_reward`` the potential-based term
+    ``gamma * (potential' - potential)`` of section 4.2 is added to every step.
+
+    ## Starting State
+    ``reset(seed=S)`` starts the page's episode S without reloading the page: same seed and
+    same actions give the same observations and rewards. Options: ``warm_start_p``
+    (curriculum warm-start, Algorithm 1) and ``goal_subset`` (goal simulation).
+
+    ## Episode End
+    Terminated when the task ends (an answer or submit click) or the page navigates away;
+    truncated when ``max_steps`` is reached.
+
+    ## Arguments
+    ``gymnasium.make("qweb/click-button-v0", element_cap=100, dense_reward=False)``
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    def __init__(
+        self,
+        task: str | TaskSpec,
+        element_cap: int = 100,
+        dense_reward: bool = False,
+        gamma: float = 0.99,
+        step_ms: int = 100,
+        max_steps: int | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        """Create the environment; the browser starts on the first reset."""
+        self.task = get_task(task) if isinstance(task, str) else task
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
+        self.render_mode = render_mode
+        self.element_cap = int(element_cap)
+        self.dense_reward = dense_reward
+        self.gamma = gamma
+        self.max_steps = int(max_steps or self.task.max_steps)
+        self._opts = {"cap": self.element_cap, "step_ms": step_ms}
+        self.observation_space = observation_space(self.element_cap)
+        self.action_space = action_space(self.element_cap, self.task.max_fields)
+        self._session = PageSession({"/miniwob": self.task.root})
+        self._url = f"{ORIGIN}/miniwob/{self.task.page}"
+        self._loaded = False
+        self._obs: dict[str, Any] | None = None
+        self._fields: list[list[str]] = []
+        self._potential = 0.0
+        self._steps = 0
+        self._done = True
+        self._closed = False
+
+    # ------------------------------------------------------------------ page --
+    @property
+    def page(self):  # noqa: ANN201 - playwright Page
+        """The live Playwright page (for screenshots and debugging)."""
+        return self._session.open()
+
+    def _call(self, script: str, arg: Any = None) -> Any:
+        page = self._session.open()
+        try:
+            out = page.evaluate(script, arg)
+        except PlaywrightError as exc:
+            errs = self._session.take_errors()
+            msg = str(exc).splitlines()[0]
+            if errs:
+                raise PageScriptError(f"{self.task.name}: page script error: {errs[0]}") from exc
+            raise PageScriptError(f"{self.task.name}: {msg}") from exc
+        errs = self._session.take_errors()
+        if errs:
+            raise PageScriptError(f"{self.task.name}: page script error: {errs[0]}")
+        return out
+
+    def _load(self) -> None:
+        page = self._session.open()
+        self._session.take_errors()
+        try:
+            page.goto(self._url, wait_until="load")
+        except PlaywrightError as exc:
+            raise PageScriptError(f"{self.task.name}: could not load {self._url}: {exc}") from exc
+        errs = self._session.take_errors()
+        if errs:
+            raise PageScriptError(f"{self.task.name}: page script error while loading: {errs[0]}")
+        self._loaded = True
+
+    def _on_task_page(self) -> bool:
+        page = self._session.page
+        return page is not None and not page.is_closed() and urldefrag(page.url)[0] == self._url
+
+    # ------------------------------------------------------------------- gym --
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        """Start an episode; see the class docstring for the options."""
+        super().reset(seed=seed)
+        options = dict(options or {})
+        page_seed = int(seed) if seed is not None else int(self.np_random.integers(0, 2**31 - 1))
+        warm_p = float(options.pop("warm_start_p", 0.0))
+        page_options = {}
+        if options.get("goal_subset") is not None:
+            page_options["goal_subset"] = [int(i) for i in options.pop("goal_subset")]
+        if options:
+            raise ValueError(f"unknown reset options: {', '.join(options)}")
+        if not self._loaded or not self._on_task_page():
+            self._load()
+        out = self._call("([s, o, c]) => __qweb.reset(s, o, c)", [page_seed, page_options, self._opts])
+        instruction = out["instruction"]
+        self._fields = instruction["fields"]
+        if warm_p > 0:
+            out = self._warm_start(instruction, page_seed, warm_p)
+        self._steps = 0
+        self._done = False
+        self._potential = float(out["status"]["potential"])
+        self._obs = self._observation(out, instruction)
+        info = self._info(out, invalid=None)
+        info.update(instruction=instruction["fields"], utterance=instruction["utterance"], goal=instruction["goal"])
+        info["seed"] = page_seed
+        return self._obs, info
+
+    def _warm_start(self, instruction: dict, page_seed: int, p: float) -> dict:
+        # Algorithm 1: each (non-terminal) goal item is pre-solved by the oracle with prob. p.
+        rng = np.random.default_rng([page_seed, 7919])
+        items = [i for i, g in enumerate(instruction["goal"]) if not g["terminal"] and rng.random() < p]
+        return self._call("([i, n, c]) => __qweb.runOracle(i, n, c)", [items, 50, self._opts])
+
+    def step(self, action: dict | WebAction) -> tuple[dict, float, bool, bool, dict]:
+        """Take one composite action."""
+        if self._done or self._obs is None:
+            raise RuntimeError("step() called before reset() or after the episode ended; call reset()")
+        self._steps += 1
+        web, invalid = self._resolve(action)
+        navigated = None
+        if web is None:
+            out = self._call("(c) => __qweb.observe(c)", self._opts)
+        else:
+            text = self._fields[web.field][1] if web.kind == ActionKind.TYPE else ""
+            arg = [{"kind": "click" if web.kind == ActionKind.CLICK else "type", "ref": web.ref, "text": text}, self._opts]
+            try:
+                out = self._call("([a, c]) => __qweb.step(a, c)", arg)
+                invalid = out.get("invalid")
+                navigated = out.get("navigated")
+            except PageScriptError as exc:
+                if not any(s in str(exc) for s in _CONTEXT_GONE) and self._on_task_page():
+                    raise
+                out, navigated = None, "page navigated away"
+        if navigated is None and not self._on_task_page():
+            navigated = self._session.page.url if self._session.page else "page closed"
+        if navigated is not None:
+            return self._end_navigated(navigated)
+        status = out["status"]
+        done = bool(status["done"])
+        truncated = not done and self._steps >= self.max_steps
+        reward = task_reward(done or truncated, bool(status["success"]) and done)
+        potential = float(status["potential"])
+        if self.dense_reward:
+            reward += potential_reward(self._potential, potential, self.gamma)
+        self._potential = potential
+        self._done = done or truncated
+        self._obs = self._observation(out)
+        return self._obs, reward, done, truncated, self._info(out, invalid)
+
+    def _end_navigated(self, where: str) -> tuple[dict, float, bool, bool, dict]:
+        # Leaving the task page ends the episode as a failure; next reset reloads.
+        logger.info("%s: page navigated away (%s); episode fails", self.task.name, where)
+        self._loaded = False
+        self._done = True
+        info = {"success": False, "potential": self._potential, "satisfied": [], "invalid_action": None,
+                "elements_dropped": 0, "steps": self._steps, "navigated": where}
+        return self._obs, FAILURE_REWARD, True, False, info
+
+    def _resolve(self, action: dict | WebAction) -> tuple[WebAction | None, str | None]:
+        """Map an action to a ref-addressed WebAction, or say why it is invalid."""
+        if isinstance(action, WebAction):
+            web = action
+        else:
+            try:
+                index, kind, field = int(action["element"]), int(action["kind"]), int(action.get("field", 0))
+            except (KeyError, TypeError, ValueError) as exc:
+                raise ValueError(f"action must be a dict with element, kind, field (got {action!r})") from exc
+            elements = self._obs["elements"]
+            if not 0 <= index < len(elements):
+                return None, f"element index {index} is outside the tree of {len(elements)} elements"
+            if kind not in (0, 1):
+                return None, f"kind must be 0 (click) or 1 (type), not {kind}"
+            web = WebAction(ActionKind(kind), elements[index]["ref"], field)
+        if web.kind == ActionKind.TYPE and not 0 <= web.field < len(self._fields):
+            return None, f"field {web.field} is outside the instruction's {len(self._fields)} fields"
+        return web, None
+
+    def _observation(self, out: dict, instruction: dict | None = None) -> dict:
+        if instruction is not None:
+            self._utterance = instruction["utterance"]
+        return {
+            "utterance": self._utterance,
+            # Fresh containers every step: users keep observations around.
+            "fields": tuple({"key": k, "value": v} for k, v in self._fields),
+            "elements": tuple(to_element(e) for e in out["dom"]["elements"]),
+        }
+
+    def _info(self, out: dict, invalid: str | None) -> dict:
+        status = out["status"]
+        return {
+            "success": bool(status["done"] and status["success"]),
+            "potential": float(status["potential"]),
+            "satisfied": list(status["satisfied"]),
+            "invalid_action": invalid,
+            "elements_dropped": int(out["dom"]["dropped"]),
+            "steps": self._steps,
+        }
+
+    # ---------------------------------------------------------------- extras --
+    def oracle_action(self, goal_items: list[int] | None = None) -> dict | None:
+        """The oracle's next action as an env action dict, or None when it has nothing to do."""
+        if self._done or self._obs is None:
+            return None
+        a = self._call("([i]) => __qweb.oracleAction(i, true)", [goal_items])
+        if a is None:
+            return None
+        refs = [e["ref"] for e in self._obs["elements"]]
+        if a["ref"] not in refs:
+            raise RuntimeError(f"{self.task.name}: oracle chose an element outside the observed tree (ref {a['ref']})")
+        return {"element": refs.index(a["ref"]), "kind": 0 if a["kind"] == "click" else 1, "field": max(0, a["field"])}
+
+    def snapshot_html(self) -> str:
+        """The current page as HTML with live state in ``data-qweb-*`` attributes."""
+        return self._call("(c) => __qweb.snapshot(c)", self._opts)
+
+    def render(self) -> np.ndarray | None:
+        """An RGB screenshot of the page when ``render_mode='rgb_array'``."""
+        if self.render_mode != "rgb_array":
+            return None
+        from PIL import Image
+
+        png = self._session.open().screenshot()
+        return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
+
+    def close(self) -> None:
+        """Release the page (and the browser when no other env uses it). Safe to call twice."""
+        if self._closed:
+            return
+        self._closed = True
+        self._session.close()

@@ -1,0 +1,117 @@
+"""The element tree built from saved HTML, without a browser.
+
+``WebEnv.snapshot_html()`` writes the live state the markup cannot carry (values,
+visibility, boxes, focus) into ``data-qweb-*`` attributes; this module rebuilds the
+same tree from such a snapshot, for traces, tests and offline work. Plain HTML works
+too: values come from the markup and visibility from ``hidden``/inline styles.
+"""
+
+from __future__ import annotations
+
+import re
+
+import lxml.html
+
+SKIP = {"script", "style", "noscript", "template", "meta", "link", "head", "title", "br"}
+_SPACE = re.compile(r"\s+")
+_HIDDEN_STYLE = re.compile(r"(display\s*:\s*none|visibility\s*:\s*hidden)", re.I)
+
+
+def _clean(s: str | None, n: int) -> str:
+    s = _SPACE.sub(" ", s or "").strip()
+    return s[:n]
+
+
+def _visible(el) -> bool:  # noqa: ANN001 - lxml element
+    mark = el.get("data-qweb-visible")
+    if mark is not None:
+        return mark == "1"
+    if el.get("hidden") is not None or _HIDDEN_STYLE.search(el.get("style", "")):
+        return False
+    return not (el.tag == "input" and (el.get("type") or "").lower() == "hidden")
+
+
+def _value(el) -> str:  # noqa: ANN001
+    if el.tag not in ("input", "textarea", "select"):
+        return ""
+    mark = el.get("data-qweb-value")
+    if mark is not None:
+        return mark
+    if el.tag == "textarea":
+        return el.text or ""
+    if el.tag == "select":
+        opts = el.findall(".//option")
+        chosen = [o for o in opts if o.get("selected") is not None] or opts[:1]
+        return (chosen[0].get("value") if chosen[0].get("value") is not None else chosen[0].text_content()) if chosen else ""
+    return el.get("value", "")
+
+
+def _flag(el, name: str, attr: str | None = None) -> bool:  # noqa: ANN001
+    mark = el.get(f"data-qweb-{name}")
+    if mark is not None:
+        return mark == "1"
+    return attr is not None and el.get(attr) is not None
+
+
+def _own_text(el) -> str:  # noqa: ANN001
+    parts = [el.text or ""]
+    parts += [c.tail or "" for c in el]
+    return "".join(parts)
+
+
+def _children(el) -> list:  # noqa: ANN001
+    return [c for c in el if isinstance(c.tag, str) and c.tag not in SKIP]
+
+
+def extract_static(html: str, cap: int = 100, include_hidden: bool = False, text_length: int = 120) -> dict:
+    """Build the element tree from HTML, as the live extractor does.
+
+    Returns:
+        ``{"elements": [...], "dropped": int, "hidden": int, "total": int, "cap": int}``
+        with element dicts shaped like the page driver's (see docs/observation.md).
+    """
+    doc = lxml.html.document_fromstring(html)
+    found = doc.xpath('//*[@id="area"]')
+    root = found[0] if found else doc.find("body")
+    out: list[dict] = []
+    dropped = hidden = 0
+    if root is None:
+        return {"elements": out, "dropped": 0, "hidden": 0, "total": 0, "cap": cap}
+    nodes = {}
+    next_ref = [0]
+
+    def ref_of(el) -> int:  # noqa: ANN001
+        mark = el.get("data-qweb-ref")
+        if mark is not None:
+            return int(mark)
+        next_ref[0] += 1
+        return next_ref[0] - 1
+
+    stack = [(root, -1, 0)]
+    while stack:
+        el, parent, depth = stack.pop()
+        vis = _visible(el)
+        if not vis and not include_hidden:
+            hidden += 1
+            continue
+        if len(out) >= cap:
+            dropped += 1
+            continue
+        bbox = [float(v) for v in el.get("data-qweb-bbox", "0,0,0,0").split(",")]
+        node = {
+            "ref": ref_of(el), "parent": parent, "depth": depth, "tag": el.tag, "text": "",
+            "value": _value(el), "id": el.get("id", ""), "class": _clean(el.get("class", ""), 200),
+            "name": el.get("name", ""), "type": el.get("type", ""), "placeholder": el.get("placeholder", ""),
+            "checked": _flag(el, "checked", "checked"), "selected": _flag(el, "selected", "selected"),
+            "focused": _flag(el, "focused"), "visible": vis, "bbox": bbox, "leaf": True,
+        }
+        out.append(node)
+        nodes[node["ref"]] = el
+        for c in reversed(_children(el)):
+            stack.append((c, node["ref"], depth + 1))
+    parents = {n["parent"] for n in out}
+    for n in out:
+        n["leaf"] = n["ref"] not in parents
+        el = nodes[n["ref"]]
+        n["text"] = _clean(el.text_content() if n["leaf"] else _own_text(el), text_length)
+    return {"elements": out, "dropped": dropped, "hidden": hidden, "total": len(out) + dropped, "cap": cap}

@@ -1,0 +1,113 @@
+"""The registry of bundled task pages and their metadata (read without a browser)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+REQUIRED_KEYS = ("name", "description", "instruction", "success", "max_steps", "max_fields")
+
+
+class UnknownTaskError(KeyError):
+    """A task id that no source provides."""
+
+    def __str__(self) -> str:  # KeyError quotes its message; keep it readable
+        return str(self.args[0])
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """Metadata of one task page.
+
+    Attributes:
+        name: task id, e.g. ``click-button``.
+        page: path of the page relative to its mount root.
+        root: the folder served to the browser for this task.
+        description: what the page shows.
+        instruction: the instruction fields and where their values come from.
+        success: what counts as success.
+        max_steps: step limit; reaching it ends the episode ``truncated``.
+        max_fields: the most fields an instruction has.
+        instruction_space: number of distinct instructions, None if unknown.
+        trivial: whether a random policy is expected to succeed often.
+        source: ``bundled`` for our pages.
+    """
+
+    name: str
+    page: str
+    root: Path
+    description: str
+    instruction: str
+    success: str
+    max_steps: int
+    max_fields: int
+    instruction_space: int | None = None
+    trivial: bool = False
+    source: str = "bundled"
+
+    def to_dict(self) -> dict:
+        """JSON-able metadata (for ``qweb tasks --json``)."""
+        return {
+            "name": self.name,
+            "source": self.source,
+            "description": self.description,
+            "instruction": self.instruction,
+            "success": self.success,
+            "max_steps": self.max_steps,
+            "max_fields": self.max_fields,
+            "instruction_space": self.instruction_space,
+            "trivial": self.trivial,
+        }
+
+
+def pages_root() -> Path:
+    """The installed ``miniwob_html`` folder."""
+    return Path(str(resources.files("miniwob_html")))
+
+
+def load_spec(meta_path: Path, root: Path) -> TaskSpec:
+    """Read one task's ``<name>.json``, with a clear error when it is malformed."""
+    try:
+        meta = json.loads(meta_path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ValueError(f"task metadata {meta_path} is not valid JSON: {exc}") from exc
+    missing = [k for k in REQUIRED_KEYS if k not in meta]
+    if missing:
+        raise ValueError(f"task metadata {meta_path} lacks {', '.join(missing)}")
+    page = meta_path.with_suffix(".html")
+    if not page.is_file():
+        raise ValueError(f"task {meta['name']} has no page {page}")
+    return TaskSpec(
+        name=meta["name"],
+        page=str(page.relative_to(root)),
+        root=root,
+        description=meta["description"],
+        instruction=meta["instruction"],
+        success=meta["success"],
+        max_steps=int(meta["max_steps"]),
+        max_fields=int(meta["max_fields"]),
+        instruction_space=meta.get("instruction_space"),
+        trivial=bool(meta.get("trivial", False)),
+    )
+
+
+def bundled_tasks() -> dict[str, TaskSpec]:
+    """Every bundled task, by name, in name order."""
+    root = pages_root()
+    specs = [load_spec(p, root) for p in sorted((root / "tasks").glob("*.json"))]
+    return {s.name: s for s in specs}
+
+
+def get_task(name: str) -> TaskSpec:
+    """Look a task up by id.
+
+    Raises:
+        UnknownTaskError: naming the known tasks.
+    """
+    tasks = bundled_tasks()
+    if name not in tasks:
+        known = ", ".join(tasks)
+        raise UnknownTaskError(f"unknown task {name!r}; known tasks: {known}")
+    return tasks[name]

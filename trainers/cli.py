@@ -1,0 +1,199 @@
+"""The ``qweb`` command line: tasks, eval, show, demo, train, record, bench."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+from tqdm import tqdm
+
+logger = logging.getLogger(__name__)
+
+
+def _make_env(task: str, **kwargs):  # noqa: ANN202
+    from browser_env import make_env
+
+    return make_env(task, **kwargs)
+
+
+def make_policy(spec: str):  # noqa: ANN201 - a rollout.Policy
+    """``oracle``, ``random`` or a checkpoint path."""
+    from trainers.rollout import OraclePolicy, RandomPolicy
+
+    if spec == "oracle":
+        return OraclePolicy()
+    if spec == "random":
+        return RandomPolicy()
+    path = Path(spec)
+    if not path.exists():
+        raise ValueError(f"--policy must be oracle, random or an existing checkpoint file; {spec!r} is none of these")
+    from trainers.train_cli import make_checkpoint_policy
+
+    return make_checkpoint_policy(path)
+
+
+def cmd_tasks(args: argparse.Namespace) -> int:
+    """List the tasks."""
+    from browser_env import bundled_tasks
+
+    tasks = [t.to_dict() for t in bundled_tasks().values()]
+    if args.json:
+        print(json.dumps(tasks, indent=2))
+        return 0
+    print(f"{'task':22} {'steps':>5} {'fields':>6} {'instructions':>14}  success")
+    for t in tasks:
+        space = "?" if t["instruction_space"] is None else f"{t['instruction_space']:,}"
+        print(f"{t['name']:22} {t['max_steps']:>5} {t['max_fields']:>6} {space:>14}  {t['success']}")
+    return 0
+
+
+def cmd_eval(args: argparse.Namespace) -> int:
+    """Evaluate a policy; with --json print one JSON object."""
+    from trainers.rollout import run_episodes
+
+    policy = make_policy(args.policy)
+    env = _make_env(args.task, element_cap=args.element_cap)
+    try:
+        with tqdm(total=args.episodes, desc=f"eval {args.task}", unit="ep", disable=None, file=sys.stderr) as bar:
+            wins = [0]
+
+            def tick(row: dict) -> None:
+                wins[0] += row["success"]
+                bar.update(1)
+                bar.set_postfix(success=f"{wins[0] / bar.n:.2f}")
+
+            result = run_episodes(env, policy, args.episodes, args.seed, on_episode=tick)
+    finally:
+        env.close()
+    if args.policy not in ("oracle", "random"):
+        result["policy"] = str(args.policy)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(
+            f"{result['task']}: policy {result['policy']}, {result['episodes']} episodes, "
+            f"success {result['success_rate']:.3f}, mean reward {result['mean_reward']:.3f}, "
+            f"mean steps {result['mean_steps']:.2f}"
+        )
+    return 0
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    """Save a screenshot of one episode's first page (or after the oracle's steps)."""
+    env = _make_env(args.task)
+    try:
+        obs, info = env.reset(seed=args.seed)
+        for _ in range(args.oracle_steps):
+            action = env.unwrapped.oracle_action()
+            if action is None:
+                break
+            obs, _, terminated, truncated, info = env.step(action)
+            if terminated or truncated:
+                break
+        out = Path(args.screenshot)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        env.unwrapped.page.screenshot(path=str(out))
+    finally:
+        env.close()
+    print(f"{args.task} seed {args.seed}: {obs['utterance']}")
+    print("fields: " + ", ".join(f"{f['key']}={f['value']!r}" for f in obs["fields"]))
+    print(f"screenshot: {out}")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """The README's main job: train on a bundled task when the trainer exists, else baselines."""
+    try:
+        from trainers.train_cli import run_demo
+    except ImportError:
+        run_demo = None
+    if run_demo is not None:
+        return run_demo(args)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    from trainers.rollout import OraclePolicy, RandomPolicy, run_episodes
+
+    env = _make_env(args.task)
+    try:
+        for policy in (OraclePolicy(), RandomPolicy()):
+            r = run_episodes(env, policy, args.episodes, args.seed)
+            (out / f"eval-{policy.name}.json").write_text(json.dumps(r, indent=1))
+            print(f"{args.task}: {policy.name} success {r['success_rate']:.3f} over {r['episodes']} episodes")
+    finally:
+        env.close()
+    return cmd_show(argparse.Namespace(task=args.task, seed=args.seed, screenshot=str(out / "episode.png"), oracle_steps=1))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every subcommand."""
+    ap = argparse.ArgumentParser(prog="qweb", description="Train and evaluate QWeb agents on real web pages.")
+    ap.add_argument("-v", "--verbose", action="store_true", help="log at INFO level")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("tasks", help="list the tasks")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=cmd_tasks)
+
+    p = sub.add_parser("eval", help="evaluate a policy (oracle, random or a checkpoint)")
+    p.add_argument("--task", required=True)
+    p.add_argument("--policy", default="oracle", help="oracle, random, or a checkpoint path")
+    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--seed", type=int, default=0, help="episode i uses seed SEED+i")
+    p.add_argument("--element-cap", type=int, default=100)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_eval)
+
+    p = sub.add_parser("show", help="screenshot one episode's page")
+    p.add_argument("--task", required=True)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--screenshot", required=True, help="PNG file to write")
+    p.add_argument("--oracle-steps", type=int, default=0, help="let the oracle act this many steps first")
+    p.set_defaults(func=cmd_show)
+
+    p = sub.add_parser("demo", help="the quick-start main job")
+    p.add_argument("--task", default="click-button")
+    p.add_argument("--out", default="runs/demo")
+    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=cmd_demo)
+
+    _add_optional(sub, "trainers.train_cli", "train", "add_train_arguments", "run_train", "train a QWeb agent")
+    _add_optional(sub, "trainers.train_cli", "record", "add_record_arguments", "run_record", "record episodes")
+    _add_optional(sub, "trainers.bench", "bench", "add_bench_arguments", "run_bench", "measure env speed")
+    return ap
+
+
+def _add_optional(sub, module: str, name: str, add: str, run: str, help_text: str) -> None:  # noqa: ANN001
+    try:
+        mod = __import__(module, fromlist=[add, run])
+    except ImportError as exc:
+        logger.debug("%s unavailable: %s", name, exc)
+        return
+    p = sub.add_parser(name, help=help_text)
+    getattr(mod, add)(p)
+    p.set_defaults(func=getattr(mod, run))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``qweb`` console script."""
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    from browser_env.browser import BrowserNotFoundError
+    from browser_env.session import PageScriptError
+    from browser_env.tasks import UnknownTaskError
+
+    try:
+        return int(args.func(args) or 0)
+    except (UnknownTaskError, PageScriptError, BrowserNotFoundError, ValueError, OSError) as exc:
+        print(f"qweb: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("qweb: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

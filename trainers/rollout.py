@@ -1,0 +1,102 @@
+"""Running a policy for whole episodes: the oracle and random baselines, and evaluation.
+
+A policy is anything with ``act(env, obs, info) -> action`` and an optional
+``begin(seed)`` called before each episode.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from typing import Any, Protocol
+
+import numpy as np
+
+logger = logging.getLogger(__name__)
+
+
+class Policy(Protocol):
+    """What ``run_episodes`` drives."""
+
+    name: str
+
+    def act(self, env: Any, obs: dict, info: dict) -> dict:
+        """The next action for the current observation."""
+        ...
+
+
+class OraclePolicy:
+    """The task's own oracle (it reads the live page through the environment)."""
+
+    name = "oracle"
+
+    def act(self, env: Any, obs: dict, info: dict) -> dict:
+        """The oracle's next action; a no-op invalid click if the oracle has nothing to do."""
+        action = env.unwrapped.oracle_action()
+        return action if action is not None else {"element": len(obs["elements"]), "kind": 0, "field": 0}
+
+
+class RandomPolicy:
+    """Uniform over the visible elements of the current tree, click or type, and fields."""
+
+    name = "random"
+
+    def __init__(self) -> None:
+        """Create the policy; ``begin`` seeds it per episode."""
+        self.rng = np.random.default_rng(0)
+
+    def begin(self, seed: int) -> None:
+        """Seed from the episode seed so runs are reproducible."""
+        self.rng = np.random.default_rng([seed, 1])
+
+    def act(self, env: Any, obs: dict, info: dict) -> dict:
+        """A random action."""
+        visible = [i for i, e in enumerate(obs["elements"]) if e["visible"]] or [0]
+        n_fields = max(1, len(obs["fields"]))
+        return {
+            "element": int(self.rng.choice(visible)),
+            "kind": int(self.rng.integers(2)),
+            "field": int(self.rng.integers(n_fields)),
+        }
+
+
+def run_episodes(
+    env: Any,
+    policy: Policy,
+    episodes: int,
+    seed: int,
+    on_episode: Callable[[dict], None] | None = None,
+) -> dict:
+    """Run ``episodes`` episodes, episode i on seed ``seed + i``.
+
+    Returns:
+        ``{task, policy, episodes, success_rate, mean_reward, mean_steps, per_episode}``
+        where ``per_episode`` rows are ``{seed, fields, success, reward, steps}``.
+    """
+    rows = []
+    for i in range(episodes):
+        ep_seed = seed + i
+        if hasattr(policy, "begin"):
+            policy.begin(ep_seed)
+        obs, info = env.reset(seed=ep_seed)
+        fields = {f["key"]: f["value"] for f in obs["fields"]}
+        total, steps, done = 0.0, 0, False
+        while not done:
+            obs, reward, terminated, truncated, info = env.step(policy.act(env, obs, info))
+            total += reward
+            steps += 1
+            done = terminated or truncated
+        row = {"seed": ep_seed, "fields": fields, "success": bool(info["success"]), "reward": round(total, 6), "steps": steps}
+        rows.append(row)
+        if on_episode is not None:
+            on_episode(row)
+    n = max(1, len(rows))
+    return {
+        "task": env.unwrapped.task.name,
+        "policy": policy.name,
+        "episodes": len(rows),
+        "success_rate": sum(r["success"] for r in rows) / n,
+        "mean_reward": round(sum(r["reward"] for r in rows) / n, 6),
+        "mean_steps": sum(r["steps"] for r in rows) / n,
+        "per_episode": rows,
+    }
