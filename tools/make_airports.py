@@ -49,47 +49,145 @@ GRU GIG BOG LIM SCL EZE BSB PTY UIO CCS MVD SJO SAL GUA
 """.split()
 
 US_STATES = {
-    "Alabama": "AL", "Alaska": "AK", "Arizona": "AZ", "Arkansas": "AR", "California": "CA",
-    "Colorado": "CO", "Connecticut": "CT", "Delaware": "DE", "District of Columbia": "DC",
-    "Florida": "FL", "Georgia": "GA", "Hawaii": "HI", "Idaho": "ID", "Illinois": "IL",
-    "Indiana": "IN", "Iowa": "IA", "Kansas": "KS", "Kentucky": "KY", "Louisiana": "LA",
-    "Maine": "ME", "Maryland": "MD", "Massachusetts": "MA", "Michigan": "MI", "Minnesota": "MN",
-    "Mississippi": "MS", "Missouri": "MO", "Montana": "MT", "Nebraska": "NE", "Nevada": "NV",
-    "New Hampshire": "NH", "New Jersey": "NJ", "New Mexico": "NM", "New York": "NY",
-    "North Carolina": "NC", "North Dakota": "ND", "Ohio": "OH", "Oklahoma": "OK", "Oregon": "OR",
-    "Pennsylvania": "PA", "Rhode Island": "RI", "South Carolina": "SC", "South Dakota": "SD",
-    "Tennessee": "TN", "Texas": "TX", "Utah": "UT", "Vermont": "VT", "Virginia": "VA",
-    "Washington": "WA", "West Virginia": "WV", "Wisconsin": "WI", "Wyoming": "WY",
-    "Puerto Rico": "PR", "Virgin Islands": "VI",
+    "Alabama": "AL",
+    "Alaska": "AK",
+    "Arizona": "AZ",
+    "Arkansas": "AR",
+    "California": "CA",
+    "Colorado": "CO",
+    "Connecticut": "CT",
+    "Delaware": "DE",
+    "District of Columbia": "DC",
+    "Florida": "FL",
+    "Georgia": "GA",
+    "Hawaii": "HI",
+    "Idaho": "ID",
+    "Illinois": "IL",
+    "Indiana": "IN",
+    "Iowa": "IA",
+    "Kansas": "KS",
+    "Kentucky": "KY",
+    "Louisiana": "LA",
+    "Maine": "ME",
+    "Maryland": "MD",
+    "Massachusetts": "MA",
+    "Michigan": "MI",
+    "Minnesota": "MN",
+    "Mississippi": "MS",
+    "Missouri": "MO",
+    "Montana": "MT",
+    "Nebraska": "NE",
+    "Nevada": "NV",
+    "New Hampshire": "NH",
+    "New Jersey": "NJ",
+    "New Mexico": "NM",
+    "New York": "NY",
+    "North Carolina": "NC",
+    "North Dakota": "ND",
+    "Ohio": "OH",
+    "Oklahoma": "OK",
+    "Oregon": "OR",
+    "Pennsylvania": "PA",
+    "Rhode Island": "RI",
+    "South Carolina": "SC",
+    "South Dakota": "SD",
+    "Tennessee": "TN",
+    "Texas": "TX",
+    "Utah": "UT",
+    "Vermont": "VT",
+    "Virginia": "VA",
+    "Washington": "WA",
+    "West Virginia": "WV",
+    "Wisconsin": "WI",
+    "Wyoming": "WY",
+    "Puerto Rico": "PR",
+    "Virgin Islands": "VI",
 }
 
 # City fields of the data that are not what a traveller would type.
 # (Mostly hubs whose city field names the suburb the airport stands in.)
 CITY_FIX = {
-    "YVR": "Vancouver", "YYZ": "Toronto", "YUL": "Montreal", "IST": "Istanbul", "BEG": "Belgrade",
-    "DUG": "Douglas", "EZE": "Buenos Aires", "CTS": "Sapporo", "NGO": "Nagoya", "PTY": "Panama City",
-    "CVG": "Cincinnati", "BDL": "Hartford", "GSP": "Greenville", "FRA": "Frankfurt", "NAP": "Naples",
-    "VCE": "Venice", "MDE": "Medellin", "MFM": "Macau", "KTI": "Phnom Penh", "DSS": "Dakar",
-    "DPS": "Denpasar", "DJJ": "Jayapura", "MFE": "McAllen", "GOX": "Goa", "CFU": "Corfu",
+    "YVR": "Vancouver",
+    "YYZ": "Toronto",
+    "YUL": "Montreal",
+    "IST": "Istanbul",
+    "BEG": "Belgrade",
+    "DUG": "Douglas",
+    "EZE": "Buenos Aires",
+    "CTS": "Sapporo",
+    "NGO": "Nagoya",
+    "PTY": "Panama City",
+    "CVG": "Cincinnati",
+    "BDL": "Hartford",
+    "GSP": "Greenville",
+    "FRA": "Frankfurt",
+    "NAP": "Naples",
+    "VCE": "Venice",
+    "MDE": "Medellin",
+    "MFM": "Macau",
+    "KTI": "Phnom Penh",
+    "DSS": "Dakar",
+    "DPS": "Denpasar",
+    "DJJ": "Jayapura",
+    "MFE": "McAllen",
+    "GOX": "Goa",
+    "CFU": "Corfu",
 }
 
 # iso3166.tab names that read oddly in a flight form.
 COUNTRY_FIX = {
-    "GB": "United Kingdom", "US": "United States", "KR": "South Korea", "KP": "North Korea",
-    "CD": "DR Congo", "CG": "Congo", "MM": "Myanmar", "SZ": "Eswatini", "AS": "American Samoa",
-    "WS": "Samoa", "VG": "British Virgin Islands", "VI": "US Virgin Islands",
-    "TC": "Turks and Caicos Islands", "CC": "Cocos Islands", "MF": "Saint Martin",
-    "SX": "Sint Maarten", "KN": "Saint Kitts and Nevis", "PM": "Saint Pierre and Miquelon",
-    "LC": "Saint Lucia", "VC": "Saint Vincent", "BL": "Saint Barthelemy", "SH": "Saint Helena",
-    "BQ": "Caribbean Netherlands", "CF": "Central African Republic",
+    "GB": "United Kingdom",
+    "US": "United States",
+    "KR": "South Korea",
+    "KP": "North Korea",
+    "CD": "DR Congo",
+    "CG": "Congo",
+    "MM": "Myanmar",
+    "SZ": "Eswatini",
+    "AS": "American Samoa",
+    "WS": "Samoa",
+    "VG": "British Virgin Islands",
+    "VI": "US Virgin Islands",
+    "TC": "Turks and Caicos Islands",
+    "CC": "Cocos Islands",
+    "MF": "Saint Martin",
+    "SX": "Sint Maarten",
+    "KN": "Saint Kitts and Nevis",
+    "PM": "Saint Pierre and Miquelon",
+    "LC": "Saint Lucia",
+    "VC": "Saint Vincent",
+    "BL": "Saint Barthelemy",
+    "SH": "Saint Helena",
+    "BQ": "Caribbean Netherlands",
+    "CF": "Central African Republic",
 }
 
-BAD_NAME = re.compile(r"heliport|seaplane|sea plane|air base|air force|airstrip|army|naval|"
-                      r"military|ranch|strip|mine|hospital|station|airpark|air park|lodge|camp", re.I)
+BAD_NAME = re.compile(
+    r"heliport|seaplane|sea plane|air base|air force|airstrip|army|naval|"
+    r"military|ranch|strip|mine|hospital|station|airpark|air park|lodge|camp",
+    re.I,
+)
 LOWER_PARTICLES = {"de", "da", "do", "dos", "das", "del", "la"}
-SPECIAL = str.maketrans({"ð": "d", "Ð": "D", "þ": "th", "Þ": "Th", "ø": "o", "Ø": "O", "ł": "l",
-                         "Ł": "L", "æ": "ae", "Æ": "Ae", "ß": "ss", "đ": "d", "Đ": "D", "ı": "i",
-                         "’": "'", "`": "'"})
+SPECIAL = str.maketrans(
+    {
+        "ð": "d",
+        "Ð": "D",
+        "þ": "th",
+        "Þ": "Th",
+        "ø": "o",
+        "Ø": "O",
+        "ł": "l",
+        "Ł": "L",
+        "æ": "ae",
+        "Æ": "Ae",
+        "ß": "ss",
+        "đ": "d",
+        "Đ": "D",
+        "ı": "i",
+        "’": "'",
+        "`": "'",
+    }
+)
 
 
 def ascii_fold(s: str) -> str:
@@ -182,8 +280,14 @@ def vocabulary(rows: list[list[str]]) -> dict[str, int]:
     code_words = {r[0].lower() for r in rows}
     instr = city_words | date_words | set(TEMPLATE_WORDS)
     total = instr | region_words | code_words
-    return {"instruction": len(instr), "total": len(total), "cities": len(city_words),
-            "regions": len(region_words), "codes": len(code_words), "dates": len(date_words)}
+    return {
+        "instruction": len(instr),
+        "total": len(total),
+        "cities": len(city_words),
+        "regions": len(region_words),
+        "codes": len(code_words),
+        "dates": len(date_words),
+    }
 
 
 def main() -> None:
@@ -204,15 +308,19 @@ def main() -> None:
         "// MIT licence, Copyright (c) 2020- Mike Borsetti, including data from mwgg/Airports (MIT).\n"
         "// Country names from the IANA tz database iso3166.tab (public domain).\n"
         f"// {n} airports, one per city: [IATA code, city, US state or country], sorted by city.\n"
-        f"window.QWEB_AIRPORTS = [\n{body}\n];\n", encoding="utf-8")
+        f"window.QWEB_AIRPORTS = [\n{body}\n];\n",
+        encoding="utf-8",
+    )
     print(f"wrote {args.out}: {n} airports, {len({r[2] for r in rows})} regions")
     print(f"instruction space {n}*{n - 1}*{DAYS} = {space}")
     print("vocabulary", json.dumps(vocab))
     if TASK_JSON.exists():
         meta = json.loads(TASK_JSON.read_text(encoding="utf-8"))
         if meta.get("instruction_space") != space or meta.get("vocabulary") != vocab["total"]:
-            print(f"note: {TASK_JSON.name} says instruction_space={meta.get('instruction_space')}, "
-                  f"vocabulary={meta.get('vocabulary')}")
+            print(
+                f"note: {TASK_JSON.name} says instruction_space={meta.get('instruction_space')}, "
+                f"vocabulary={meta.get('vocabulary')}"
+            )
 
 
 if __name__ == "__main__":
