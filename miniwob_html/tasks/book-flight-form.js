@@ -155,9 +155,11 @@
       dep.input.addEventListener('click', function () { closeAll(ui.calendar); ui.calendar.classList.add('open'); });
       search.addEventListener('click', function () { closeAll(null); QWEB.finish(); });
       const date = dateText(day);
+      // Travellers name an airport by its city or by its code, as search boxes allow.
+      const names = pair.map(function (a) { return rng() < 0.5 ? a.city : a.code; });
       return {
-        fields: [['from', pair[0].city], ['to', pair[1].city], ['date', date]],
-        utterance: 'Book the flight from ' + pair[0].city + ' to ' + pair[1].city + ' on ' + date + '.',
+        fields: [['from', names[0]], ['to', names[1]], ['date', date]],
+        utterance: 'Book the flight from ' + names[0] + ' to ' + names[1] + ' on ' + date + '.',
       };
     },
 
