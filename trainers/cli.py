@@ -58,12 +58,13 @@ def cmd_eval(args: argparse.Namespace) -> int:
     env = _make_env(args.task, element_cap=args.element_cap)
     try:
         with tqdm(total=args.episodes, desc=f"eval {args.task}", unit="ep", disable=None, file=sys.stderr) as bar:
-            wins = [0]
+            seen = {"episodes": 0, "wins": 0}
 
             def tick(row: dict) -> None:
-                wins[0] += row["success"]
+                seen["episodes"] += 1
+                seen["wins"] += row["success"]
                 bar.update(1)
-                bar.set_postfix(success=f"{wins[0] / bar.n:.2f}")
+                bar.set_postfix(success=f"{seen['wins'] / seen['episodes']:.2f}")
 
             result = run_episodes(env, policy, args.episodes, args.seed, on_episode=tick)
     finally:

@@ -1,0 +1,61 @@
+"""The qweb command line, run as a user runs it (a subprocess, real browser)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+pytestmark = pytest.mark.browser
+
+
+def qweb(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "trainers.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_tasks_json_lists_metadata():
+    out = qweb("tasks", "--json")
+    assert out.returncode == 0, out.stderr
+    tasks = {t["name"]: t for t in json.loads(out.stdout)}
+    assert tasks["book-flight-form"]["max_fields"] == 3
+    assert {"max_steps", "instruction_space", "description", "success"} <= set(tasks["click-test"])
+
+
+def test_eval_json_is_reproducible_and_complete():
+    runs = [qweb("eval", "--task", "login-user", "--policy", "random", "--episodes", "5", "--seed", "7", "--json")
+            for _ in range(2)]
+    for r in runs:
+        assert r.returncode == 0, r.stderr
+    a, b = (json.loads(r.stdout) for r in runs)
+    assert a["per_episode"] == b["per_episode"]
+    assert [row["seed"] for row in a["per_episode"]] == [7, 8, 9, 10, 11]
+    assert set(a) >= {"task", "policy", "episodes", "success_rate", "mean_reward", "mean_steps", "per_episode"}
+    assert set(a["per_episode"][0]) == {"seed", "fields", "success", "reward", "steps"}
+    assert set(a["per_episode"][0]["fields"]) == {"username", "password"}
+
+
+def test_eval_oracle_succeeds():
+    r = qweb("eval", "--task", "enter-text", "--policy", "oracle", "--episodes", "3", "--json")
+    assert json.loads(r.stdout)["success_rate"] == 1.0
+
+
+def test_show_writes_a_screenshot(tmp_path):
+    png = tmp_path / "shot.png"
+    r = qweb("show", "--task", "click-button", "--seed", "1", "--screenshot", str(png))
+    assert r.returncode == 0, r.stderr
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (("eval", "--task", "nope", "--episodes", "1"), "unknown task 'nope'"),
+        (("eval", "--task", "click-test", "--policy", "/no/such/file.pt"), "--policy must be"),
+    ],
+)
+def test_bad_input_gets_a_one_line_error(args, message):
+    r = qweb(*args)
+    assert r.returncode == 2
+    assert message in r.stderr and r.stderr.count("\n") == 1
