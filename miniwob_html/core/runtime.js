@@ -85,14 +85,18 @@
   let task = null;
   const ep = {
     seed: 0, fields: [], utterance: '', goal: [], done: false, success: false,
-    subset: null, clicked: new WeakSet(), error: null,
+    subset: null, error: null,
   };
 
   // Remember clicks so "this element was clicked" is a goal item visible in
   // the DOM (data-qweb-clicked), which the potential and snapshots can read.
+  // A click on a child (a <span> in a <button>) counts for its ancestors too.
   document.addEventListener('click', function (ev) {
-    const el = ev.target;
-    if (el && el.setAttribute && !ep.done) el.setAttribute('data-qweb-clicked', 'true');
+    if (ep.done) return;
+    const area = document.getElementById('area');
+    for (let el = ev.target; el && el.setAttribute && el !== area; el = el.parentElement) {
+      el.setAttribute('data-qweb-clicked', 'true');
+    }
   }, true);
 
   function fieldValue(key) {
@@ -172,6 +176,7 @@
       const area = QWEB.area();
       area.innerHTML = '';
       area.className = '';
+      area.removeAttribute('style');
       if (document.activeElement && document.activeElement.blur) document.activeElement.blur();
       const instr = task.setup(rng, area, options) || {};
       ep.fields = (instr.fields || []).map(function (kv) { return [String(kv[0]), String(kv[1])]; });
