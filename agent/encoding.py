@@ -1,0 +1,335 @@
+"""Observation encoding: env observations to compact tensors, once per step (paper section 4.1).
+
+``encode_observation`` does all the string work (tokenising, DOM-instruction overlaps, shallow
+similarity features, action masks) so that replayed samples are never re-tokenised;
+``collate`` only pads and scatters. Sparse parts (overlaps, shallow features: most element and
+field pairs share no word) are stored as index/value lists and made dense in ``collate``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import torch
+
+from agent.vocab import Vocabulary, tokenize
+
+if TYPE_CHECKING:
+    from agent.qweb import QWebConfig
+
+ATTRIBUTES = ("tag", "text", "value", "id", "class", "name", "type", "placeholder")
+"""Element attributes that are embedded and compared with the instruction (in this order)."""
+FLAGS = ("checked", "selected", "focused", "visible", "leaf")
+"""Element state flags copied from the observation."""
+N_FLAGS = len(FLAGS) + 2
+"""Flag features per element: ``FLAGS`` then "interactive" and "takes text"."""
+INTERACTIVE_TAGS = frozenset({"button", "a", "input", "select", "textarea", "label"})
+TEXT_INPUT_TYPES = frozenset(
+    {"", "text", "password", "email", "search", "tel", "url", "number",
+     "date", "datetime-local", "month", "time", "week"}
+)
+N_SIMILARITIES = 4
+"""Word-level similarities per (field part, attribute): Jaccard, subset, superset, exact match."""
+N_SHALLOW = 2 * len(ATTRIBUTES) * N_SIMILARITIES
+"""Shallow features per (element, field) before siblings: (key, value) x attribute x similarity."""
+
+
+SIMILARITIES = ("jaccard", "subset", "superset", "exact")
+
+
+def shallow_feature_index(part: str, attribute: str, similarity: str) -> int:
+    """Index into the last axis of the shallow features, e.g. ("value", "text", "exact").
+
+    ``part`` is "key" or "value"; ``attribute`` one of ATTRIBUTES; ``similarity`` one of
+    SIMILARITIES ("subset": the field part's words all occur in the attribute).
+    """
+    p = ("key", "value").index(part)
+    return (p * len(ATTRIBUTES) + ATTRIBUTES.index(attribute)) * N_SIMILARITIES + SIMILARITIES.index(
+        similarity)
+
+
+def takes_text(element: dict[str, Any]) -> bool:
+    """Whether typing into ``element`` makes sense: text-like inputs, textareas and selects."""
+    tag = element.get("tag", "")
+    if tag == "input":
+        return str(element.get("type", "")).lower() in TEXT_INPUT_TYPES
+    return tag in ("textarea", "select")
+
+
+@dataclass
+class EncodedObs:
+    """One observation as small CPU tensors (N elements, F fields, A attributes, T tokens).
+
+    Attributes:
+        refs: element refs, index-aligned with the tree.
+        element_tokens: (N, A, T) token ids of each attribute, 0-padded.
+        element_flags: (N, N_FLAGS) uint8 state flags.
+        parent: (N,) index of the parent element in the tree, -1 for none.
+        key_tokens: (F, T) token ids of each field key.
+        value_tokens: (F, T) token ids of each field value.
+        overlap_pos: (M, 2) [element, field] of each overlap word.
+        overlap_token: (M,) token id of each overlap word.
+        overlap_weight: (M,) its weight in E(f, D(i)): 1 / words in its attribute's overlap /
+            attributes with an overlap.
+        shallow_pos: (S, 3) [element, field, feature] of each non-zero shallow feature.
+        shallow_value: (S,) its value.
+        element_allowed: (N,) bool, the element may be acted on.
+        type_allowed: (N,) bool, the element may be typed into.
+    """
+
+    refs: list[int]
+    element_tokens: torch.Tensor
+    element_flags: torch.Tensor
+    parent: torch.Tensor
+    key_tokens: torch.Tensor
+    value_tokens: torch.Tensor
+    overlap_pos: torch.Tensor
+    overlap_token: torch.Tensor
+    overlap_weight: torch.Tensor
+    shallow_pos: torch.Tensor
+    shallow_value: torch.Tensor
+    element_allowed: torch.Tensor
+    type_allowed: torch.Tensor
+
+    @property
+    def n_elements(self) -> int:
+        """Elements in the tree."""
+        return len(self.refs)
+
+    @property
+    def n_fields(self) -> int:
+        """Fields in the instruction."""
+        return int(self.key_tokens.shape[0])
+
+    def nbytes(self) -> int:
+        """Bytes held by the tensors (what a replay buffer pays per observation)."""
+        return sum(
+            t.element_size() * t.numel()
+            for t in (getattr(self, f.name) for f in fields(self))
+            if isinstance(t, torch.Tensor)
+        )
+
+
+@dataclass
+class ObsBatch:
+    """A padded batch of encoded observations (B, N elements, F fields).
+
+    Attributes:
+        element_tokens: (B, N, A, T) long token ids.
+        element_flags: (B, N, N_FLAGS) float flags.
+        element_valid: (B, N) bool, not padding.
+        parent: (B, N) long parent index, -1 for none.
+        key_tokens: (B, F, T) long.
+        value_tokens: (B, F, T) long.
+        field_valid: (B, F) bool, not padding.
+        overlap_element: (M,) long flat index b * N + element of each overlap word.
+        overlap_field: (M,) long flat index b * F + field.
+        overlap_token: (M,) long.
+        overlap_weight: (M,) float.
+        shallow: (B, N, F, N_SHALLOW) float shallow features.
+        element_mask: (B, N) bool, element allowed.
+        type_mask: (B, N) bool, typing allowed.
+    """
+
+    element_tokens: torch.Tensor
+    element_flags: torch.Tensor
+    element_valid: torch.Tensor
+    parent: torch.Tensor
+    key_tokens: torch.Tensor
+    value_tokens: torch.Tensor
+    field_valid: torch.Tensor
+    overlap_element: torch.Tensor
+    overlap_field: torch.Tensor
+    overlap_token: torch.Tensor
+    overlap_weight: torch.Tensor
+    shallow: torch.Tensor
+    element_mask: torch.Tensor
+    type_mask: torch.Tensor
+
+    @property
+    def batch_size(self) -> int:
+        """B."""
+        return int(self.element_tokens.shape[0])
+
+    def to(self, device: torch.device | str) -> ObsBatch:
+        """A copy with every tensor on ``device``."""
+        return ObsBatch(**{f.name: getattr(self, f.name).to(device) for f in fields(self)})
+
+
+def _similarities(part: set[str], part_seq: tuple[str, ...], attr: set[str],
+                  attr_seq: tuple[str, ...]) -> tuple[float, float, float, float]:
+    """Jaccard, subset (part within attr), superset (attr within part), exact match."""
+    inter = len(part & attr)
+    if inter == 0:
+        return 0.0, 0.0, 0.0, 0.0
+    union = len(part) + len(attr) - inter
+    return (inter / union, float(inter == len(part)), float(inter == len(attr)),
+            float(part_seq == attr_seq))
+
+
+def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfig,
+                       grow: bool = True) -> EncodedObs:
+    """Encode an env observation (docs/observation.md) once, for the policy and the replay buffer.
+
+    Args:
+        obs: the observation dict (``fields``, ``elements``; ``utterance`` is not used).
+        vocab: the vocabulary; unseen words are added while ``grow`` (see ``Vocabulary.ids``).
+        config: the network config (token and field limits).
+        grow: whether unseen words may get new ids.
+
+    Returns:
+        The encoded observation.
+
+    Raises:
+        ValueError: when the instruction has more than ``config.max_fields`` fields or the
+            vocabulary may outgrow the embedding table.
+    """
+    if vocab.max_size > config.vocab_size:
+        raise ValueError(f"vocabulary max_size {vocab.max_size} > config.vocab_size {config.vocab_size}")
+    n_tok, n_attr = config.attr_tokens, len(ATTRIBUTES)
+    id_dtype = np.int16 if config.vocab_size <= np.iinfo(np.int16).max else np.int32
+    instr = obs["fields"]
+    n_fields = len(instr)
+    if n_fields > config.max_fields:
+        raise ValueError(f"{n_fields} instruction fields > config.max_fields {config.max_fields}")
+
+    key_tokens = np.zeros((n_fields, config.field_tokens), dtype=id_dtype)
+    value_tokens = np.zeros((n_fields, config.field_tokens), dtype=id_dtype)
+    parts: list[tuple[tuple[set[str], tuple[str, ...]], ...]] = []  # per field: (key, value)
+    field_words: list[set[str]] = []
+    for f, field in enumerate(instr):
+        key, value = tokenize(str(field["key"])), tokenize(str(field["value"]))
+        k_ids = vocab.ids(key[: config.field_tokens], grow)
+        v_ids = vocab.ids(value[: config.field_tokens], grow)
+        key_tokens[f, : len(k_ids)] = k_ids
+        value_tokens[f, : len(v_ids)] = v_ids
+        parts.append(((set(key), tuple(key)), (set(value), tuple(value))))
+        field_words.append(set(key) | set(value))
+    all_words = set().union(*field_words) if field_words else set()
+
+    elements = obs["elements"]
+    n_el = len(elements)
+    tokens = np.zeros((n_el, n_attr, n_tok), dtype=id_dtype)
+    flags = np.zeros((n_el, N_FLAGS), dtype=np.uint8)
+    allowed = np.zeros(n_el, dtype=bool)
+    typeable = np.zeros(n_el, dtype=bool)
+    refs: list[int] = [int(el["ref"]) for el in elements]
+    index_of = {r: i for i, r in enumerate(refs)}
+    parent = np.array([index_of.get(int(el["parent"]), -1) for el in elements], dtype=np.int16)
+    ov_pos: list[tuple[int, int]] = []
+    ov_tok: list[str] = []
+    ov_w: list[float] = []
+    sh_pos: list[tuple[int, int, int]] = []
+    sh_val: list[float] = []
+
+    for i, el in enumerate(elements):
+        tag = str(el.get("tag", ""))
+        interactive, text_like = tag in INTERACTIVE_TAGS, takes_text(el)
+        flags[i] = [int(bool(el.get(k, 0))) for k in FLAGS] + [interactive, text_like]
+        allowed[i] = bool(el.get("visible", 1)) and (bool(el.get("leaf", 0)) or interactive)
+        typeable[i] = text_like
+        # Per field: the overlap word lists of each attribute that has one.
+        overlaps: list[list[list[str]]] = [[] for _ in range(n_fields)]
+        for a, name in enumerate(ATTRIBUTES):
+            words = tokenize(str(el.get(name, "")))
+            if not words:
+                continue
+            ids = vocab.ids(words[:n_tok], grow)
+            tokens[i, a, : len(ids)] = ids
+            attr = set(words)
+            if attr.isdisjoint(all_words):
+                continue
+            attr_seq = tuple(words)
+            for f in range(n_fields):
+                if attr.isdisjoint(field_words[f]):
+                    continue
+                common = list(dict.fromkeys(w for w in words if w in field_words[f]))
+                overlaps[f].append(common[:n_tok])
+                for p, (part, part_seq) in enumerate(parts[f]):
+                    sims = _similarities(part, part_seq, attr, attr_seq)
+                    base = (p * n_attr + a) * N_SIMILARITIES
+                    for k, s in enumerate(sims):
+                        if s:
+                            sh_pos.append((i, f, base + k))
+                            sh_val.append(s)
+        for f, lists in enumerate(overlaps):
+            for common in lists:
+                w = 1.0 / (len(common) * len(lists))
+                ov_pos.extend((i, f) for _ in common)
+                ov_tok.extend(common)
+                ov_w.extend(w for _ in common)
+    if n_el and not allowed.any():
+        allowed[:] = True  # nothing qualifies (e.g. all hidden): let the agent act on anything
+    typeable &= allowed
+
+    return EncodedObs(
+        refs=refs,
+        element_tokens=torch.from_numpy(tokens),
+        element_flags=torch.from_numpy(flags),
+        parent=torch.from_numpy(parent),
+        key_tokens=torch.from_numpy(key_tokens),
+        value_tokens=torch.from_numpy(value_tokens),
+        overlap_pos=torch.tensor(ov_pos, dtype=torch.int16).reshape(-1, 2),
+        overlap_token=torch.tensor(vocab.ids(ov_tok, grow), dtype=torch.int32),
+        overlap_weight=torch.tensor(ov_w, dtype=torch.float32),
+        shallow_pos=torch.tensor(sh_pos, dtype=torch.int16).reshape(-1, 3),
+        shallow_value=torch.tensor(sh_val, dtype=torch.float32),
+        element_allowed=torch.from_numpy(allowed),
+        type_allowed=torch.from_numpy(typeable),
+    )
+
+
+def collate(encoded: list[EncodedObs]) -> ObsBatch:
+    """Pad encoded observations to the largest tree and instruction in the batch.
+
+    Both padded sizes are at least 1 so that every tensor is non-empty; padding is never valid
+    nor allowed.
+    """
+    if not encoded:
+        raise ValueError("collate needs at least one observation")
+    b = len(encoded)
+    n = max(1, max(e.n_elements for e in encoded))
+    nf = max(1, max(e.n_fields for e in encoded))
+    n_attr = len(ATTRIBUTES)
+    n_tok = max(e.element_tokens.shape[2] for e in encoded)
+    ft = max(e.key_tokens.shape[1] for e in encoded)
+
+    tokens = torch.zeros(b, n, n_attr, n_tok, dtype=torch.long)
+    flags = torch.zeros(b, n, N_FLAGS)
+    element_valid = torch.zeros(b, n, dtype=torch.bool)
+    parent = torch.full((b, n), -1, dtype=torch.long)
+    key_tokens = torch.zeros(b, nf, ft, dtype=torch.long)
+    value_tokens = torch.zeros(b, nf, ft, dtype=torch.long)
+    field_valid = torch.zeros(b, nf, dtype=torch.bool)
+    shallow = torch.zeros(b, n, nf, N_SHALLOW)
+    element_mask = torch.zeros(b, n, dtype=torch.bool)
+    type_mask = torch.zeros(b, n, dtype=torch.bool)
+    ov_el, ov_f, ov_tok, ov_w = [], [], [], []
+    for j, e in enumerate(encoded):
+        ne, fe = e.n_elements, e.n_fields
+        tokens[j, :ne, :, : e.element_tokens.shape[2]] = e.element_tokens
+        flags[j, :ne] = e.element_flags
+        element_valid[j, :ne] = True
+        parent[j, :ne] = e.parent
+        key_tokens[j, :fe, : e.key_tokens.shape[1]] = e.key_tokens
+        value_tokens[j, :fe, : e.value_tokens.shape[1]] = e.value_tokens
+        field_valid[j, :fe] = True
+        element_mask[j, :ne] = e.element_allowed
+        type_mask[j, :ne] = e.type_allowed
+        if e.shallow_value.numel():
+            sp = e.shallow_pos.long()
+            shallow[j, sp[:, 0], sp[:, 1], sp[:, 2]] = e.shallow_value
+        op = e.overlap_pos.long()
+        ov_el.append(j * n + op[:, 0])
+        ov_f.append(j * nf + op[:, 1])
+        ov_tok.append(e.overlap_token.long())
+        ov_w.append(e.overlap_weight)
+    return ObsBatch(
+        element_tokens=tokens, element_flags=flags, element_valid=element_valid, parent=parent,
+        key_tokens=key_tokens, value_tokens=value_tokens, field_valid=field_valid,
+        overlap_element=torch.cat(ov_el), overlap_field=torch.cat(ov_f),
+        overlap_token=torch.cat(ov_tok), overlap_weight=torch.cat(ov_w),
+        shallow=shallow, element_mask=element_mask, type_mask=type_mask,
+    )

@@ -1,0 +1,211 @@
+"""The QWeb deep Q network with optional shallow encodings (paper section 4.1, equations 1-3).
+
+Shapes: B batch, N elements, F fields, A attributes, T tokens, d embedding_dim, h hidden_dim.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from agent.encoding import N_FLAGS, N_SHALLOW, ObsBatch
+
+
+@dataclass(frozen=True)
+class QWebConfig:
+    """Hyper-parameters of QWeb and of the observation encoding."""
+
+    vocab_size: int = 20000
+    """Rows of the word-embedding table; the Vocabulary's max_size must not exceed it."""
+    embedding_dim: int = 32
+    """Size of the learned word embeddings (no pretrained vectors)."""
+    hidden_dim: int = 64
+    """Size of field and element encodings (the biLSTM has hidden_dim // 2 per direction)."""
+    shallow: bool = True
+    """Add the shallow encodings and their gates (equations 2 and 3)."""
+    max_fields: int = 8
+    """Most instruction fields; the FCs over rows of M take this many inputs."""
+    attr_tokens: int = 6
+    """Tokens kept per element attribute (and per attribute overlap sequence)."""
+    field_tokens: int = 8
+    """Tokens kept per field key and per field value."""
+
+    def __post_init__(self) -> None:
+        """Reject sizes the network cannot use."""
+        if self.hidden_dim < 2 or self.hidden_dim % 2:
+            raise ValueError(f"hidden_dim must be even and >= 2, got {self.hidden_dim}")
+        if min(self.vocab_size, self.embedding_dim, self.max_fields, self.attr_tokens,
+               self.field_tokens) < 1 or self.vocab_size < 2:
+            raise ValueError(f"sizes must be positive: {self}")
+
+
+@dataclass
+class QOutput:
+    """Q values of the atomic actions (section 3) and which actions are allowed.
+
+    The Q tensors are left unmasked (finite everywhere); the policy functions apply the masks.
+
+    Attributes:
+        q_element: (B, N) Q(s, a_D).
+        q_kind: (B, N, 2) Q(s, a_C | a_D), 0 click, 1 type.
+        q_field: (B, N, F) Q(s, a_T | a_D).
+        element_mask: (B, N) bool, True = allowed.
+        kind_mask: (B, N, 2) bool.
+        field_mask: (B, F) bool.
+    """
+
+    q_element: torch.Tensor
+    q_kind: torch.Tensor
+    q_field: torch.Tensor
+    element_mask: torch.Tensor
+    kind_mask: torch.Tensor
+    field_mask: torch.Tensor
+
+
+def _mean_embedding(weight: torch.Tensor, tokens: torch.Tensor) -> torch.Tensor:
+    """Mean word embedding of each row of ``tokens`` (..., T), 0 for all-padding rows -> (..., d)."""
+    nonpad = (tokens != 0).float()  # (..., T)
+    w = nonpad / nonpad.sum(-1, keepdim=True).clamp(min=1.0)
+    flat = tokens.reshape(-1, tokens.shape[-1])
+    out = F.embedding_bag(flat, weight, per_sample_weights=w.reshape(flat.shape), mode="sum")
+    return out.reshape(*tokens.shape[:-1], weight.shape[1])
+
+
+class QWeb(nn.Module):
+    """QWeb (section 4.1): instruction, DOM-instruction overlap and DOM tree encoders, Q heads.
+
+    Args:
+        config: the hyper-parameters.
+    """
+
+    def __init__(self, config: QWebConfig) -> None:
+        super().__init__()
+        self.config = config
+        d, h, mf = config.embedding_dim, config.hidden_dim, config.max_fields
+        self.embedding = nn.Embedding(config.vocab_size, d, padding_idx=0)
+        nn.init.normal_(self.embedding.weight, std=0.3)
+        with torch.no_grad():
+            self.embedding.weight[0].zero_()
+        self.field_fc = nn.Linear(2 * d, h)
+        # u in p_f = softmax(u * E^f) (section 4.1, "Encoding DOM-Instruction Intersection").
+        self.field_attention = nn.Parameter(torch.zeros(h))
+        # The biLSTM as two one-way LSTMs: padded batches run unpacked (packing is several times
+        # slower on CPU) and the backward one reads each tree reversed within its own length.
+        self.lstm_forward = nn.LSTM(2 * d + N_FLAGS, h // 2, batch_first=True)
+        self.lstm_backward = nn.LSTM(2 * d + N_FLAGS, h // 2, batch_first=True)
+        self.element_fc = nn.Linear(h, h)
+        self.element_q_fc = nn.Linear(mf, mf)
+        self.kind_q_fc = nn.Linear(mf, 2)
+        if config.shallow:
+            self.shallow_element_fc = nn.Linear(2 * N_SHALLOW, 1)
+            self.shallow_field_fc = nn.Linear(2 * N_SHALLOW, 1)
+            self.shallow_element_scale = nn.Parameter(torch.ones(()))
+            self.shallow_field_scale = nn.Parameter(torch.ones(()))
+            self.gate_u = nn.Parameter(torch.zeros(()))  # equation 2
+            self.gate_v = nn.Parameter(torch.zeros(()))  # equation 3
+
+    def encode_fields(self, batch: ObsBatch) -> torch.Tensor:
+        """E^f(i) = ReLU(FC([E_K(i), E_V(i)])) -> (B, F, h)."""
+        w = self.embedding.weight
+        keys = _mean_embedding(w, batch.key_tokens)  # (B, F, d)
+        values = _mean_embedding(w, batch.value_tokens)  # (B, F, d)
+        return F.relu(self.field_fc(torch.cat([keys, values], -1)))  # (B, F, h)
+
+    def encode_elements(self, batch: ObsBatch, fields: torch.Tensor) -> torch.Tensor:
+        """DOM tree encoding: [E_C, element embedding, flags] -> biLSTM -> FC + tanh -> (B, N, h)."""
+        b, n = batch.element_valid.shape
+        w = self.embedding.weight
+        # Element embedding: mean over non-empty attributes of the mean word embedding.
+        tokens = batch.element_tokens  # (B, N, A, T)
+        nonpad = (tokens != 0).float()
+        per_attr = nonpad.sum(-1, keepdim=True)  # (B, N, A, 1)
+        n_attr = (per_attr > 0).float().sum(-2, keepdim=True)  # (B, N, 1, 1)
+        tw = nonpad / per_attr.clamp(min=1.0) / n_attr.clamp(min=1.0)  # (B, N, A, T)
+        # Only the non-padding tokens (most attributes are empty): far cheaper backward.
+        flat = tokens.reshape(b * n, -1)  # (B * N, A * T)
+        row, col = (flat != 0).nonzero(as_tuple=True)  # (K,) each
+        words = F.embedding(flat[row, col], w) * tw.reshape(b * n, -1)[row, col, None]  # (K, d)
+        elem = w.new_zeros(b * n, w.shape[1]).index_add(0, row, words).reshape(b, n, -1)
+
+        # Conditional encoding E_C(i) = sum_f p_f E(f, D(i)) with E(f, D(i)) the overlap words'
+        # embeddings averaged per attribute, then over attributes (weights precomputed).
+        logits = fields @ self.field_attention  # (B, F)
+        logits = logits.masked_fill(~batch.field_valid, -1e9)
+        p = torch.softmax(logits, -1).reshape(-1)  # (B * F,)
+        coef = batch.overlap_weight * p[batch.overlap_field]  # (M,)
+        words = F.embedding(batch.overlap_token, w) * coef[:, None]  # (M, d)
+        cond = w.new_zeros(b * n, w.shape[1]).index_add(0, batch.overlap_element, words)
+        cond = cond.reshape(b, n, -1)  # (B, N, d)
+
+        x = torch.cat([cond, elem, batch.element_flags], -1)  # (B, N, 2d + N_FLAGS)
+        # Linearised tree in document pre-order (section 4.1, "Encoding DOM Trees").
+        lengths = batch.element_valid.sum(1, keepdim=True)  # (B, 1)
+        pos = torch.arange(n, device=x.device).expand(b, n)
+        rev = torch.where(pos < lengths, lengths - 1 - pos, pos)  # (B, N), its own inverse
+        rev = rev[:, :, None].expand(b, n, self.config.hidden_dim // 2)
+        fwd, _ = self.lstm_forward(x)  # (B, N, h / 2); padding comes last, so never read
+        bwd, _ = self.lstm_backward(x.gather(1, rev[:, :, :1].expand_as(x)))  # (B, N, h / 2)
+        out = torch.cat([fwd, bwd.gather(1, rev)], -1)  # (B, N, h)
+        return torch.tanh(self.element_fc(out))  # (B, N, h)
+
+    def shallow_q(self, batch: ObsBatch) -> tuple[torch.Tensor, torch.Tensor]:
+        """Shallow Q values (section 4.1, "Incorporating Shallow Encodings").
+
+        The shallow matrix holds word-level similarities of each (element, field) pair, with the
+        mean over the element's siblings appended. Summed over fields it gives an element vector,
+        summed over elements a field vector; each goes through FC + tanh, times a trainable scale.
+
+        Returns:
+            (B, N) Q_shallow(s, a_D) and (B, F) Q_shallow(s, a_T).
+        """
+        s = batch.shallow  # (B, N, F, S)
+        b, n = batch.element_valid.shape
+        own = torch.arange(n, device=s.device).expand(b, n)
+        group = torch.where(batch.parent >= 0, batch.parent, n + own)  # (B, N) sibling group
+        count = s.new_zeros(b, 2 * n).scatter_add(1, group, batch.element_valid.float())
+        inv_sib = 1.0 / (count.gather(1, group) - 1.0).clamp(min=1.0)  # (B, N) 1 / siblings
+        # Sibling means are linear in s, so both sums are taken on the small reduced tensors.
+        per_element = s.sum(2)  # (B, N, S): own features summed over fields
+        gx = group[:, :, None].expand_as(per_element)
+        total = per_element.new_zeros(b, 2 * n, s.shape[3]).scatter_add(1, gx, per_element)
+        sib_element = (total.gather(1, gx) - per_element) * inv_sib[:, :, None]  # (B, N, S)
+        # Summed over elements, element i's features enter every sibling j's mean with weight
+        # inv_sib[j]: coefficient sum_{j in group(i)} inv_sib[j] - inv_sib[i].
+        group_inv = inv_sib.new_zeros(b, 2 * n).scatter_add(1, group, inv_sib)
+        coef = group_inv.gather(1, group) - inv_sib  # (B, N)
+        sib_field = torch.einsum("bn,bnfs->bfs", coef, s)  # (B, F, S)
+        element_vec = torch.cat([per_element, sib_element], -1)  # (B, N, 2S)
+        field_vec = torch.cat([s.sum(1), sib_field], -1)  # (B, F, 2S)
+        q_el = torch.tanh(self.shallow_element_fc(element_vec)).squeeze(-1)  # (B, N)
+        q_f = torch.tanh(self.shallow_field_fc(field_vec)).squeeze(-1)  # (B, F)
+        return q_el * self.shallow_element_scale, q_f * self.shallow_field_scale
+
+    def forward(self, batch: ObsBatch) -> QOutput:
+        """Q values for every atomic action of every observation in ``batch``."""
+        mf = self.config.max_fields
+        nf = batch.field_valid.shape[1]
+        if nf > mf:
+            raise ValueError(f"batch has {nf} fields > config.max_fields {mf}")
+        fields = self.encode_fields(batch)  # (B, F, h)
+        elements = self.encode_elements(batch, fields)  # (B, N, h)
+        fv = batch.field_valid.float()  # (B, F)
+        # Context matrix M: pairwise similarity of element and field encodings.
+        m = torch.einsum("bnh,bfh->bnf", elements, fields) * fv[:, None, :]  # (B, N, F)
+        rows = F.pad(m, (0, mf - nf))  # (B, N, max_fields)
+        q_element = (self.element_q_fc(rows)[..., :nf] * fv[:, None, :]).sum(-1)  # (B, N)
+        q_kind = self.kind_q_fc(rows)  # (B, N, 2)
+        q_field = m  # (B, N, F): Q(s, a_T | a_D) = M
+        if self.config.shallow:
+            sh_el, sh_f = self.shallow_q(batch)  # (B, N), (B, F)
+            gu, gv = torch.sigmoid(self.gate_u), torch.sigmoid(self.gate_v)
+            q_element = q_element * (1 - gu) + sh_el * gu  # equation 2
+            q_field = q_field * (1 - gv) + sh_f[:, None, :] * gv  # equation 3
+        em = batch.element_mask & batch.element_valid  # (B, N)
+        can_type = em & batch.type_mask & batch.field_valid.any(1, keepdim=True)
+        return QOutput(
+            q_element=q_element, q_kind=q_kind, q_field=q_field, element_mask=em,
+            kind_mask=torch.stack([em, can_type], -1), field_mask=batch.field_valid,
+        )

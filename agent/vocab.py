@@ -1,0 +1,113 @@
+"""Word vocabulary for instructions and DOM attributes (paper section 4.1).
+
+Embeddings are learned from scratch, so a word is just an integer id. Tokenisation is shared by
+the instruction and the page so that the same surface form gets the same id on both sides; in
+particular numbers lose their leading zeros, so the date value "12/04/2026" shares the token "4"
+with a calendar cell whose text is "4".
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable
+from typing import Any
+
+PAD = "<pad>"
+UNK = "<unk>"
+PAD_ID = 0
+UNK_ID = 1
+
+# Runs of letters or runs of digits: splits on non-alphanumerics and on letter/digit boundaries
+# ("flight2" -> "flight", "2"; "12/04" -> "12", "04").
+_TOKEN = re.compile(r"[^\W\d_]+|\d+")
+
+
+def tokenize(text: str) -> list[str]:
+    """Lower-case word tokens of ``text``; numbers lose leading zeros ("04" -> "4", "00" -> "0")."""
+    out: list[str] = []
+    for tok in _TOKEN.findall(text.lower()):
+        if tok[0].isdigit():
+            tok = tok.lstrip("0") or "0"
+        out.append(tok)
+    return out
+
+
+class Vocabulary:
+    """A growable word-to-id table with ``<pad>`` (id 0) and ``<unk>`` (id 1).
+
+    Unseen words get the next free id while growing is allowed (``grow=True``, not frozen and
+    fewer than ``max_size`` words); otherwise they map to ``<unk>``.
+
+    Args:
+        max_size: most words the table holds, the two special tokens included.
+    """
+
+    def __init__(self, max_size: int = 20000) -> None:
+        if max_size < 2:
+            raise ValueError(f"max_size must be at least 2, got {max_size}")
+        self.max_size = max_size
+        self.frozen = False
+        self._words: list[str] = [PAD, UNK]
+        self._index: dict[str, int] = {PAD: PAD_ID, UNK: UNK_ID}
+
+    def __len__(self) -> int:
+        return len(self._words)
+
+    def __contains__(self, word: object) -> bool:
+        return word in self._index
+
+    @property
+    def full(self) -> bool:
+        """Whether no new word fits."""
+        return len(self._words) >= self.max_size
+
+    @staticmethod
+    def tokenize(text: str) -> list[str]:
+        """Lower-case word tokens of ``text`` (see :func:`tokenize`)."""
+        return tokenize(text)
+
+    def ids(self, tokens: Iterable[str], grow: bool) -> list[int]:
+        """Ids of ``tokens``, adding unseen ones while ``grow`` and the table is open and not full."""
+        out: list[int] = []
+        index = self._index
+        for tok in tokens:
+            i = index.get(tok)
+            if i is None:
+                if grow and not self.frozen and len(self._words) < self.max_size:
+                    i = len(self._words)
+                    self._words.append(tok)
+                    index[tok] = i
+                else:
+                    i = UNK_ID
+            out.append(i)
+        return out
+
+    def word(self, i: int) -> str:
+        """The word with id ``i``."""
+        return self._words[i]
+
+    def freeze(self) -> None:
+        """Stop growing: from now on unseen words map to ``<unk>``."""
+        self.frozen = True
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-able description that :meth:`from_dict` restores exactly."""
+        return {"max_size": self.max_size, "frozen": self.frozen, "words": list(self._words)}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Vocabulary:
+        """The vocabulary described by ``d`` (from :meth:`to_dict`).
+
+        Raises:
+            ValueError: when the special tokens are not in their places or a word repeats.
+        """
+        words = list(d["words"])
+        if words[:2] != [PAD, UNK] or len(set(words)) != len(words):
+            raise ValueError("not a vocabulary: special tokens misplaced or repeated words")
+        vocab = cls(int(d["max_size"]))
+        if len(words) > vocab.max_size:
+            raise ValueError(f"{len(words)} words exceed max_size {vocab.max_size}")
+        vocab._words = words
+        vocab._index = {w: i for i, w in enumerate(words)}
+        vocab.frozen = bool(d.get("frozen", False))
+        return vocab

@@ -1,0 +1,148 @@
+"""encode_observation and collate: tokens, overlaps, shallow features, masks, caching."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+import torch
+from qweb_obs import element, login_form, observation
+
+from agent import QWebConfig, Vocabulary, collate, encode_observation
+from agent.encoding import ATTRIBUTES, N_SHALLOW, shallow_feature_index
+
+CONFIG = QWebConfig(vocab_size=1000)
+
+
+def calendar() -> dict:
+    cells = [element(i + 1, 0, 1, tag="td", text=str(i + 1)) for i in range(10)]
+    return observation([("date", "12/04/2026")],
+                       [element(0, tag="table", leaf=0, class_="calendar"), *cells])
+
+
+def test_sizes_and_refs() -> None:
+    obs = login_form()
+    enc = encode_observation(obs, Vocabulary(1000), CONFIG)
+    assert enc.n_elements == 8 and enc.n_fields == 2
+    assert enc.refs == [el["ref"] for el in obs["elements"]]
+    assert enc.element_tokens.shape == (8, len(ATTRIBUTES), CONFIG.attr_tokens)
+    assert enc.key_tokens.shape == (2, CONFIG.field_tokens)
+    assert enc.parent.tolist() == [-1, 0, 0, 0, 0, 0, 0, 6]
+    assert not enc.element_tokens.dtype.is_floating_point
+
+
+def test_attribute_tokens_truncated() -> None:
+    obs = observation([("k", "v")], [element(0, text="one two three four five six seven eight")])
+    enc = encode_observation(obs, Vocabulary(1000), dataclasses.replace(CONFIG, attr_tokens=3))
+    text = enc.element_tokens[0, ATTRIBUTES.index("text")]
+    assert (text != 0).sum() == 3
+
+
+def test_action_masks() -> None:
+    enc = encode_observation(login_form(), Vocabulary(1000), CONFIG)
+    # form: not a leaf; label, text, password, checkbox: yes; hidden: no; button (non-leaf): yes.
+    assert enc.element_allowed.tolist() == [False, True, True, True, True, False, True, True]
+    # Typing only into the visible text-like inputs.
+    assert enc.type_allowed.tolist() == [False, False, True, True, False, False, False, False]
+
+
+def test_date_overlaps_calendar_cell() -> None:
+    vocab = Vocabulary(1000)
+    enc = encode_observation(calendar(), vocab, CONFIG)
+    four = vocab.ids(["4"], grow=False)[0]
+    twelve = vocab.ids(["12"], grow=False)[0]
+    pos = enc.overlap_pos.tolist()
+    toks = enc.overlap_token.tolist()
+    # Cell "4" is element 4, cell "12" does not exist (ten cells), cell "1" shares nothing.
+    assert [4, 0] in pos and toks[pos.index([4, 0])] == four
+    assert twelve not in toks
+    assert all(p[0] in (4,) for p in pos)
+    assert torch.allclose(enc.overlap_weight, torch.ones(len(pos)))
+
+
+def test_overlap_weights_average_words_then_attributes() -> None:
+    obs = observation([("from", "san francisco")],
+                      [element(0, tag="input", id="from", placeholder="san francisco ca")])
+    vocab = Vocabulary(1000)
+    enc = encode_observation(obs, vocab, CONFIG)
+    got = {vocab.word(t): w for t, w in zip(enc.overlap_token.tolist(), enc.overlap_weight.tolist())}
+    # Two attributes overlap: id ("from", 1 word) and placeholder ("san", "francisco").
+    assert got == pytest.approx({"from": 0.5, "san": 0.25, "francisco": 0.25})
+
+
+def test_shallow_features() -> None:
+    vocab = Vocabulary(1000)
+    obs = observation(
+        [("date", "12/04/2026")],
+        [element(0, tag="table", leaf=0), element(1, 0, 1, tag="td", text="4"),
+         element(2, 0, 1, tag="td", text="12/04/2026"), element(3, 0, 1, tag="td", text="5")],
+    )
+    enc = encode_observation(obs, vocab, CONFIG)
+    dense = torch.zeros(enc.n_elements, enc.n_fields, N_SHALLOW)
+    sp = enc.shallow_pos.long()
+    dense[sp[:, 0], sp[:, 1], sp[:, 2]] = enc.shallow_value
+
+    def feat(i: int, part: str, attr: str, sim: str) -> float:
+        return float(dense[i, 0, shallow_feature_index(part, attr, sim)])
+
+    assert feat(1, "value", "text", "jaccard") == pytest.approx(1 / 3)
+    assert feat(1, "value", "text", "superset") == 1.0  # the cell's words are all in the value
+    assert feat(1, "value", "text", "subset") == 0.0
+    assert feat(1, "value", "text", "exact") == 0.0
+    for sim in ("jaccard", "subset", "superset", "exact"):
+        assert feat(2, "value", "text", sim) == 1.0
+    assert dense[3].abs().sum() == 0 and dense[0].abs().sum() == 0
+    assert feat(1, "key", "text", "jaccard") == 0.0
+
+
+def test_unseen_words_without_grow_are_unk_but_still_overlap() -> None:
+    vocab = Vocabulary(1000)
+    vocab.freeze()
+    enc = encode_observation(calendar(), vocab, CONFIG, grow=True)
+    assert len(vocab) == 2
+    assert set(enc.element_tokens.unique().tolist()) <= {0, 1}
+    assert enc.overlap_token.numel() == 1 and enc.shallow_value.numel() > 0
+
+
+def test_too_many_fields_and_vocab_too_big_are_refused() -> None:
+    obs = observation([(f"k{i}", "v") for i in range(CONFIG.max_fields + 1)], [element(0)])
+    with pytest.raises(ValueError, match="max_fields"):
+        encode_observation(obs, Vocabulary(1000), CONFIG)
+    with pytest.raises(ValueError, match="vocab_size"):
+        encode_observation(login_form(), Vocabulary(5000), CONFIG)
+
+
+def test_encode_once_collate_twice_gives_equal_tensors() -> None:
+    vocab = Vocabulary(1000)
+    encoded = [encode_observation(o, vocab, CONFIG) for o in (login_form(), calendar())]
+    before = [dataclasses.asdict(e) for e in encoded]
+    first, second = collate(encoded), collate(encoded)
+    for f in dataclasses.fields(first):
+        assert torch.equal(getattr(first, f.name), getattr(second, f.name)), f.name
+    for b, e in zip(before, encoded):  # collate leaves the cached encodings alone
+        for k, v in b.items():
+            now = getattr(e, k)
+            assert torch.equal(v, now) if isinstance(v, torch.Tensor) else v == now
+
+
+def test_collate_pads() -> None:
+    vocab = Vocabulary(1000)
+    small = encode_observation(observation([("a", "b")], [element(0, text="b")]), vocab, CONFIG)
+    big = encode_observation(login_form(), vocab, CONFIG)
+    batch = collate([small, big])
+    assert batch.batch_size == 2
+    assert batch.element_tokens.shape[:2] == (2, 8) and batch.shallow.shape == (2, 8, 2, N_SHALLOW)
+    assert batch.element_valid[0].tolist() == [True] + [False] * 7
+    assert batch.field_valid.tolist() == [[True, False], [True, True]]
+    assert not batch.element_mask[0, 1:].any() and not batch.type_mask[0, 1:].any()
+    assert (batch.element_tokens[0, 1:] == 0).all() and (batch.shallow[0, 1:] == 0).all()
+    # Flat overlap indices point into the right rows.
+    assert set((batch.overlap_element // 8).tolist()) == {0, 1}
+    assert (batch.overlap_field // 2 == batch.overlap_element // 8).all()
+
+
+def test_empty_observation_collates() -> None:
+    enc = encode_observation(observation([], []), Vocabulary(1000), CONFIG)
+    batch = collate([enc])
+    assert batch.element_tokens.shape[1] == 1 and not batch.element_valid.any()
+    assert not batch.field_valid.any()
