@@ -114,10 +114,34 @@ class Sandbox:
         route.abort("blockedbyclient")
 
 
-def launch_browser(playwright, headless: bool = True):  # noqa: ANN001, ANN201 - playwright types
-    """Launch Chromium with the sandbox flags."""
+def launch_browser(playwright, headless: bool = True, marker: str | None = None):  # noqa: ANN001, ANN201
+    """Launch Chromium with the sandbox flags.
+
+    Args:
+        playwright: a started Playwright.
+        headless: run without a window.
+        marker: a token put on Chromium's command line (``--qweb-instance=``) so its
+            processes can be found, and killed, by ``browser_pids``.
+    """
     exe = find_chromium()
-    return playwright.chromium.launch(executable_path=exe, headless=headless, args=list(CHROMIUM_ARGS))
+    args = list(CHROMIUM_ARGS) + ([f"--qweb-instance={marker}"] if marker else [])
+    return playwright.chromium.launch(executable_path=exe, headless=headless, args=args)
+
+
+def browser_pids(marker: str) -> list[int]:
+    """Process ids of the Chromium launched with ``marker`` (main process first)."""
+    found = []
+    for proc in Path("/proc").iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            cmd = (proc / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if f"--qweb-instance={marker}".encode() in cmd:
+            is_main = not any(c.startswith(b"--type=") for c in cmd)
+            found.append((0 if is_main else 1, int(proc.name)))
+    return [pid for _, pid in sorted(found)]
 
 
 def new_context(browser, sandbox: Sandbox, width: int = 340, height: int = 440):  # noqa: ANN001, ANN201

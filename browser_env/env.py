@@ -14,7 +14,14 @@ from playwright.sync_api import Error as PlaywrightError
 from browser_env.actions import ActionKind, WebAction
 from browser_env.browser import ORIGIN
 from browser_env.rewards import FAILURE_REWARD, potential_reward, task_reward
-from browser_env.session import PageScriptError, PageSession
+from browser_env.session import (
+    BrowserCrashedError,
+    PageScriptError,
+    PageSession,
+    PageTimeoutError,
+    browser_alive,
+    watchdog,
+)
 from browser_env.spaces import action_space, observation_space, to_element
 from browser_env.tasks import TaskSpec, get_task
 
@@ -70,6 +77,7 @@ class WebEnv(gym.Env):
         step_ms: int = 100,
         max_steps: int | None = None,
         render_mode: str | None = None,
+        call_timeout: float = 20.0,
     ) -> None:
         """Create the environment; the browser starts on the first reset."""
         self.task = get_task(task) if isinstance(task, str) else task
@@ -80,6 +88,7 @@ class WebEnv(gym.Env):
         self.dense_reward = dense_reward
         self.gamma = gamma
         self.max_steps = int(max_steps or self.task.max_steps)
+        self.call_timeout = float(call_timeout)
         self._opts = {"cap": self.element_cap, "step_ms": step_ms}
         self.observation_space = observation_space(self.element_cap)
         self.action_space = action_space(self.element_cap, self.task.max_fields)
@@ -101,26 +110,50 @@ class WebEnv(gym.Env):
 
     def _call(self, script: str, arg: Any = None) -> Any:
         page = self._session.open()
+        dog = watchdog()
+        dog.arm(self.call_timeout)
         try:
             out = page.evaluate(script, arg)
         except PlaywrightError as exc:
-            errs = self._session.take_errors()
-            msg = str(exc).splitlines()[0]
-            if errs:
-                raise PageScriptError(f"{self.task.name}: page script error: {errs[0]}") from exc
-            raise PageScriptError(f"{self.task.name}: {msg}") from exc
+            dog.disarm()
+            raise self._failure(exc, page) from exc
+        finally:
+            dog.disarm()
         errs = self._session.take_errors()
         if errs:
             raise PageScriptError(f"{self.task.name}: page script error: {errs[0]}")
         return out
 
+    def _failure(self, exc: Exception, page: Any) -> Exception:
+        """Turn a failed page call into the error that says what happened."""
+        errs = self._session.take_errors()
+        msg = str(exc).splitlines()[0]
+        if watchdog().fired:
+            self._loaded = False
+            return PageTimeoutError(
+                f"{self.task.name}: the page did not answer within {self.call_timeout:g}s (an endless script?); "
+                "the browser was restarted and the next reset recovers"
+            )
+        if not browser_alive() or self._session.crashed or page.is_closed():
+            self._loaded = False
+            return BrowserCrashedError(f"{self.task.name}: the browser died ({msg})")
+        if errs:
+            return PageScriptError(f"{self.task.name}: page script error: {errs[0]}")
+        return PageScriptError(f"{self.task.name}: {msg}")
+
     def _load(self) -> None:
         page = self._session.open()
         self._session.take_errors()
+        dog = watchdog()
+        dog.arm(self.call_timeout + 1)
         try:
-            page.goto(self._url, wait_until="load")
+            page.goto(self._url, wait_until="load", timeout=self.call_timeout * 1000)
         except PlaywrightError as exc:
-            raise PageScriptError(f"{self.task.name}: could not load {self._url}: {exc}") from exc
+            dog.disarm()
+            err = self._failure(exc, page)
+            raise type(err)(f"{self.task.name}: could not load {self._url}: {err}") from exc
+        finally:
+            dog.disarm()
         errs = self._session.take_errors()
         if errs:
             raise PageScriptError(f"{self.task.name}: page script error while loading: {errs[0]}")
@@ -142,9 +175,11 @@ class WebEnv(gym.Env):
             page_options["goal_subset"] = [int(i) for i in options.pop("goal_subset")]
         if options:
             raise ValueError(f"unknown reset options: {', '.join(options)}")
-        if not self._loaded or not self._on_task_page():
-            self._load()
-        out = self._call("([s, o, c]) => __qweb.reset(s, o, c)", [page_seed, page_options, self._opts])
+        try:
+            out = self._start(page_seed, page_options)
+        except BrowserCrashedError:
+            logger.warning("%s: browser died; relaunching", self.task.name)
+            out = self._start(page_seed, page_options)
         instruction = out["instruction"]
         self._fields = instruction["fields"]
         if warm_p > 0:
@@ -157,6 +192,11 @@ class WebEnv(gym.Env):
         info.update(instruction=instruction["fields"], utterance=instruction["utterance"], goal=instruction["goal"])
         info["seed"] = page_seed
         return self._obs, info
+
+    def _start(self, page_seed: int, page_options: dict) -> dict:
+        if not self._loaded or not self._on_task_page():
+            self._load()
+        return self._call("([s, o, c]) => __qweb.reset(s, o, c)", [page_seed, page_options, self._opts])
 
     def _warm_start(self, instruction: dict, page_seed: int, p: float) -> dict:
         # Algorithm 1: each (non-terminal) goal item is pre-solved by the oracle with prob. p.
@@ -180,6 +220,11 @@ class WebEnv(gym.Env):
                 out = self._call("([a, c]) => __qweb.step(a, c)", arg)
                 invalid = out.get("invalid")
                 navigated = out.get("navigated")
+            except BrowserCrashedError as exc:
+                return self._end_crashed(exc)
+            except PageTimeoutError:
+                self._done = True
+                raise
             except PageScriptError as exc:
                 if not any(s in str(exc) for s in _CONTEXT_GONE) and self._on_task_page():
                     raise
@@ -199,6 +244,14 @@ class WebEnv(gym.Env):
         self._done = done or truncated
         self._obs = self._observation(out)
         return self._obs, reward, done, truncated, self._info(out, invalid)
+
+    def _end_crashed(self, exc: Exception) -> tuple[dict, float, bool, bool, dict]:
+        # A dead browser is nobody's fault in the episode: truncate it; reset relaunches.
+        logger.warning("%s: %s; episode truncated", self.task.name, exc)
+        self._done = True
+        info = {"success": False, "potential": self._potential, "satisfied": [], "invalid_action": None,
+                "elements_dropped": 0, "steps": self._steps, "browser_crashed": str(exc)}
+        return self._obs, task_reward(False, False), False, True, info
 
     def _end_navigated(self, where: str) -> tuple[dict, float, bool, bool, dict]:
         # Leaving the task page ends the episode as a failure; next reset reloads.

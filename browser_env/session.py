@@ -8,19 +8,31 @@ A crashed browser is noticed and relaunched on the next page request.
 from __future__ import annotations
 
 import logging
+import os
+import signal
 import threading
+import time
+import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from playwright.sync_api import Browser, BrowserContext, Page, Playwright, sync_playwright
 
-from browser_env.browser import Sandbox, launch_browser, new_context
+from browser_env.browser import Sandbox, browser_pids, launch_browser, new_context
 
 logger = logging.getLogger(__name__)
 
 
 class PageScriptError(RuntimeError):
     """A script on the task page threw; the message is the page's own."""
+
+
+class PageTimeoutError(PageScriptError):
+    """A page call did not return in time (an endless script); the browser was restarted."""
+
+
+class BrowserCrashedError(RuntimeError):
+    """The browser or the page's renderer died; the next call relaunches it."""
 
 
 @dataclass
@@ -30,6 +42,7 @@ class _Shared:
     users: int = 0
     thread: int | None = None
     launches: int = 0
+    marker: str = ""
 
 
 _shared = _Shared()
@@ -46,9 +59,85 @@ def _browser() -> Browser:
     if _shared.browser is None or not _shared.browser.is_connected():
         if _shared.browser is not None:
             logger.warning("browser disconnected; relaunching")
-        _shared.browser = launch_browser(_shared.playwright)
+        _shared.marker = uuid.uuid4().hex
+        _shared.browser = launch_browser(_shared.playwright, marker=_shared.marker)
         _shared.launches += 1
     return _shared.browser
+
+
+def browser_processes() -> list[int]:
+    """Process ids of this process's Chromium (main process first); empty if none runs."""
+    return browser_pids(_shared.marker) if _shared.marker else []
+
+
+def kill_browser() -> int:
+    """SIGKILL this process's Chromium; returns how many processes were signalled."""
+    n = 0
+    for pid in browser_processes():
+        try:
+            os.kill(pid, signal.SIGKILL)
+            n += 1
+        except ProcessLookupError:
+            pass
+    return n
+
+
+def browser_alive() -> bool:
+    """Whether the shared browser is connected."""
+    return _shared.browser is not None and _shared.browser.is_connected()
+
+
+class Watchdog:
+    """Kills the browser when a page call overruns its deadline.
+
+    Playwright's synchronous ``evaluate`` cannot be cancelled, and a page stuck in an
+    endless loop never answers; killing Chromium makes the call fail at once.
+    """
+
+    def __init__(self) -> None:
+        self._deadline: float | None = None
+        self._cond = threading.Condition()
+        self.fired = False
+        self._thread = threading.Thread(target=self._run, name="qweb-watchdog", daemon=True)
+        self._thread.start()
+
+    def arm(self, seconds: float) -> None:
+        """Start timing a call."""
+        with self._cond:
+            self.fired = False
+            self._deadline = time.monotonic() + seconds
+            self._cond.notify()
+
+    def disarm(self) -> None:
+        """The call returned."""
+        with self._cond:
+            self._deadline = None
+
+    def _run(self) -> None:
+        with self._cond:
+            while True:
+                if self._deadline is None:
+                    self._cond.wait()
+                    continue
+                left = self._deadline - time.monotonic()
+                if left > 0:
+                    self._cond.wait(left)
+                    continue
+                self._deadline = None
+                self.fired = True
+                logger.warning("page call overran its deadline; killing the browser")
+                kill_browser()
+
+
+_watchdog: Watchdog | None = None
+
+
+def watchdog() -> Watchdog:
+    """The process's watchdog (started on first use)."""
+    global _watchdog
+    if _watchdog is None:
+        _watchdog = Watchdog()
+    return _watchdog
 
 
 def browser_launches() -> int:
@@ -73,6 +162,7 @@ class PageSession:
     page: Page | None = None
     errors: list[str] = field(default_factory=list)
     sandbox: Sandbox | None = None
+    crashed: bool = False
     _registered: bool = False
 
     def open(self) -> Page:
@@ -81,8 +171,8 @@ class PageSession:
             if not self._registered:
                 _shared.users += 1
                 self._registered = True
-            alive = self.page is not None and not self.page.is_closed() and _shared.browser is not None
-            if alive and _shared.browser.is_connected():
+            alive = self.page is not None and not self.page.is_closed() and not self.crashed
+            if alive and browser_alive():
                 return self.page
             self._drop_context()
             browser = _browser()
@@ -92,7 +182,13 @@ class PageSession:
             self.context.on("page", self._on_new_page)
             self.page = self.context.new_page()
             self.page.on("pageerror", lambda exc: self.errors.append(str(exc)))
+            self.page.on("crash", self._on_crash)
+            self.crashed = False
             return self.page
+
+    def _on_crash(self, page: Page) -> None:
+        logger.warning("page renderer crashed")
+        self.crashed = True
 
     def _on_new_page(self, page: Page) -> None:
         if page is not self.page and self.page is not None:
