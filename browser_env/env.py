@@ -92,8 +92,8 @@ class WebEnv(gym.Env):
         self._opts = {"cap": self.element_cap, "step_ms": step_ms}
         self.observation_space = observation_space(self.element_cap)
         self.action_space = action_space(self.element_cap, self.task.max_fields)
-        self._session = PageSession({"/miniwob": self.task.root})
-        self._url = f"{ORIGIN}/miniwob/{self.task.page}"
+        self._session = PageSession({self.task.mount: self.task.root}, init_scripts=self.task.init_scripts)
+        self._url = f"{ORIGIN}{self.task.mount}/{self.task.page}"
         self._loaded = False
         self._obs: dict[str, Any] | None = None
         self._fields: list[list[str]] = []
@@ -181,6 +181,8 @@ class WebEnv(gym.Env):
             logger.warning("%s: browser died; relaunching", self.task.name)
             out = self._start(page_seed, page_options)
         instruction = out["instruction"]
+        if self.task.fields_from_utterance is not None:
+            instruction["fields"] = [list(kv) for kv in self.task.fields_from_utterance(instruction["utterance"])]
         self._fields = instruction["fields"]
         if warm_p > 0:
             out = self._warm_start(instruction, page_seed, warm_p)

@@ -156,6 +156,7 @@ class PageSession:
     """
 
     mounts: dict[str, Path]
+    init_scripts: tuple[Path, ...] = ()
     width: int = 340
     height: int = 440
     context: BrowserContext | None = None
@@ -178,6 +179,8 @@ class PageSession:
             browser = _browser()
             self.sandbox = Sandbox(dict(self.mounts))
             self.context = new_context(browser, self.sandbox, self.width, self.height)
+            for script in self.init_scripts:
+                self.context.add_init_script(path=str(script))
             # Pages may not open windows that escape the environment.
             self.context.on("page", self._on_new_page)
             self.page = self.context.new_page()

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
@@ -32,7 +33,14 @@ class TaskSpec:
         max_fields: the most fields an instruction has.
         instruction_space: number of distinct instructions, None if unknown.
         trivial: whether a random policy is expected to succeed often.
-        source: ``bundled`` for our pages.
+        source: ``bundled`` for our pages, ``miniwob`` for the official package's.
+        mount: URL prefix under which ``root`` is served.
+        init_scripts: extra scripts injected into the page before its own (after the driver),
+            e.g. an adapter giving official pages the qweb runtime protocol.
+        fields_from_utterance: turns the utterance into ordered (key, value) fields when the
+            page does not supply them (official tasks use the package's field extractor).
+        deterministic: whether a seed gives the same episode every time.
+        note: why a task is not deterministic, or other caveats.
     """
 
     name: str
@@ -46,6 +54,11 @@ class TaskSpec:
     instruction_space: int | None = None
     trivial: bool = False
     source: str = "bundled"
+    mount: str = "/miniwob"
+    init_scripts: tuple[Path, ...] = ()
+    fields_from_utterance: Callable[[str], list[tuple[str, str]]] | None = field(default=None, compare=False)
+    deterministic: bool = True
+    note: str = ""
 
     def to_dict(self) -> dict:
         """JSON-able metadata (for ``qweb tasks --json``)."""
@@ -59,6 +72,8 @@ class TaskSpec:
             "max_fields": self.max_fields,
             "instruction_space": self.instruction_space,
             "trivial": self.trivial,
+            "deterministic": self.deterministic,
+            "note": self.note,
         }
 
 
@@ -106,8 +121,24 @@ def get_task(name: str) -> TaskSpec:
     Raises:
         UnknownTaskError: naming the known tasks.
     """
+    if name.startswith("miniwob:"):
+        from browser_env import official  # optional source: the `miniwob` package
+
+        return official.official_task(name)
     tasks = bundled_tasks()
     if name not in tasks:
         known = ", ".join(tasks)
-        raise UnknownTaskError(f"unknown task {name!r}; known tasks: {known}")
+        raise UnknownTaskError(f"unknown task {name!r}; known tasks: {known} (and miniwob:<name> with the miniwob extra)")
     return tasks[name]
+
+
+def all_tasks() -> dict[str, TaskSpec]:
+    """Bundled tasks plus the official MiniWoB++ ones when the ``miniwob`` package is installed."""
+    tasks = dict(bundled_tasks())
+    try:
+        from browser_env import official
+
+        tasks.update(official.official_tasks())
+    except ImportError:
+        pass
+    return tasks
