@@ -1,0 +1,226 @@
+"""Training configuration: frozen dataclasses and the CLI generated from them.
+
+Field names follow Stable-Baselines3 (``learning_starts``, ``target_update_interval``,
+``exploration_final_eps``, ...). Every field carries a one-line docstring (the string
+literal right below it); :func:`add_config_arguments` turns those into ``--option`` help,
+so the CLI and the config cannot drift apart. The whole config is saved in every
+checkpoint as ``dataclasses.asdict``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import dataclasses
+import inspect
+import textwrap
+import typing
+from dataclasses import dataclass, field
+from typing import Any, Literal, TypeVar
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class DQNConfig:
+    """Hyper-parameters of the DQN learner (paper Algorithm 2, SB3 names)."""
+
+    learning_rate: float = 1e-3
+    """Adam step size."""
+    buffer_size: int = 50_000
+    """Replay buffer capacity in transitions."""
+    learning_starts: int = 200
+    """Env steps collected before the first gradient step."""
+    batch_size: int = 64
+    """Transitions per gradient step."""
+    gamma: float = 0.99
+    """Discount factor of the TD target."""
+    train_freq: int = 1
+    """Env steps between two rounds of gradient steps."""
+    gradient_steps: int = 1
+    """Gradient steps per round."""
+    target_update_interval: int = 100
+    """Env steps between target network syncs."""
+    tau: float = 1.0
+    """Polyak coefficient of the target sync (1.0 = hard copy)."""
+    max_grad_norm: float = 10.0
+    """Gradient clipping threshold (global L2 norm)."""
+    exploration: Literal["softmax", "epsilon"] = "softmax"
+    """Behaviour policy: sample from the Q distribution (Algorithm 2) or epsilon-greedy."""
+    exploration_initial_eps: float = 1.0
+    """Epsilon at step 0 (epsilon mode)."""
+    exploration_final_eps: float = 0.05
+    """Epsilon after the decay (epsilon mode)."""
+    exploration_fraction: float = 0.3
+    """Share of the run over which epsilon decays linearly."""
+    temperature: float = 1.0
+    """Softmax temperature of the behaviour policy (softmax mode)."""
+    double_q: bool = True
+    """Pick next actions with the online net, value them with the target net."""
+    eval_interval: int = 1000
+    """Env steps between greedy evaluations (0 = only at the end)."""
+    eval_episodes: int = 20
+    """Held-out episodes per evaluation."""
+    checkpoint_interval: int = 1000
+    """Env steps between checkpoints (written at the next episode end)."""
+    log_interval: int = 100
+    """Env steps between metric lines."""
+    seed: int = 0
+    """Run seed: training seeds, network init, exploration and replay sampling."""
+    torch_threads: int = 1
+    """Intra-op threads of torch; 1 is far faster for this small net next to a browser."""
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Potential-based reward augmentation (paper section 4.2)."""
+
+    augment: bool = field(default=False, metadata={"flag": "--augment-reward"})
+    """Add gamma * (potential' - potential) to every step's reward."""
+    gamma: float = 0.99
+    """Scale of the potential difference (the paper uses the discount)."""
+
+
+@dataclass(frozen=True)
+class CurriculumConfig:
+    """Curriculum learning (paper section 4.3)."""
+
+    kind: Literal["none", "warm-start", "goal-sim"] = field(default="none", metadata={"flag": "--curriculum"})
+    """none, warm-start (Algorithm 1) or goal-sim (goal simulation)."""
+    initial_p: float = 0.85
+    """Warm-start: probability that the oracle pre-solves each goal item at step 0."""
+    decay_steps: int = 5000
+    """Env steps over which p decays to 0 (warm-start) or K grows to all goal items (goal-sim)."""
+
+
+# Each config class has its own option prefix so that names never collide
+# (``DQNConfig.gamma`` is ``--gamma``, ``RewardConfig.gamma`` is ``--reward-gamma``).
+PREFIXES: dict[type, str] = {DQNConfig: "", RewardConfig: "reward", CurriculumConfig: "curriculum"}
+
+
+def field_docs(cls: type) -> dict[str, str]:
+    """Read the one-line docstrings written under each dataclass field.
+
+    Args:
+        cls: a dataclass.
+
+    Returns:
+        Field name to docstring (fields without one are absent).
+    """
+    try:
+        source = textwrap.dedent(inspect.getsource(cls))
+    except (OSError, TypeError):
+        return {}
+    body = ast.parse(source).body[0]
+    docs: dict[str, str] = {}
+    stmts = getattr(body, "body", [])
+    for stmt, nxt in zip(stmts, stmts[1:], strict=False):
+        if (
+            isinstance(stmt, ast.AnnAssign)
+            and isinstance(stmt.target, ast.Name)
+            and isinstance(nxt, ast.Expr)
+            and isinstance(nxt.value, ast.Constant)
+            and isinstance(nxt.value.value, str)
+        ):
+            docs[stmt.target.id] = nxt.value.value.strip()
+    return docs
+
+
+def _dest(prefix: str, name: str) -> str:
+    return f"{prefix}_{name}" if prefix else name
+
+
+def _flag(prefix: str, f: dataclasses.Field) -> str:
+    if "flag" in f.metadata:
+        return f.metadata["flag"]
+    name = f.name.replace("_", "-")
+    return f"--{prefix}-{name}" if prefix else f"--{name}"
+
+
+def add_config_arguments(
+    parser: argparse.ArgumentParser | argparse._ArgumentGroup,
+    cls: type,
+    prefix: str | None = None,
+    skip: tuple[str, ...] = (),
+) -> None:
+    """Add one ``--option`` per field of a config dataclass.
+
+    Booleans become ``--x/--no-x``; ``Literal`` fields get ``choices``. Fields of other
+    types (tuples, nested configs) keep their default and get no option.
+
+    Args:
+        parser: parser or argument group to extend.
+        cls: the config dataclass.
+        prefix: option prefix; defaults to ``PREFIXES[cls]`` or "".
+        skip: field names to leave out (e.g. already provided by the caller).
+    """
+    prefix = PREFIXES.get(cls, "") if prefix is None else prefix
+    hints = typing.get_type_hints(cls)
+    docs = field_docs(cls)
+    for f in dataclasses.fields(cls):
+        if f.name in skip:
+            continue
+        tp = hints[f.name]
+        default = f.default if f.default is not dataclasses.MISSING else None
+        kwargs: dict[str, Any] = {"dest": _dest(prefix, f.name), "default": default}
+        help_text = docs.get(f.name, "")
+        if tp is bool:
+            kwargs["action"] = argparse.BooleanOptionalAction
+        elif typing.get_origin(tp) is Literal:
+            kwargs["choices"] = list(typing.get_args(tp))
+            kwargs["type"] = type(typing.get_args(tp)[0])
+        elif tp in (int, float, str):
+            kwargs["type"] = tp
+        else:
+            continue
+        kwargs["help"] = f"{help_text} (default: {default})" if help_text else f"(default: {default})"
+        parser.add_argument(_flag(prefix, f), **kwargs)
+
+
+def config_from_args(cls: type[T], args: argparse.Namespace, prefix: str | None = None, **overrides: Any) -> T:
+    """Build a config dataclass back from parsed arguments.
+
+    Args:
+        cls: the config dataclass.
+        args: the namespace from ``parser.parse_args``.
+        prefix: the prefix used in :func:`add_config_arguments`.
+        **overrides: field values that win over the arguments.
+
+    Returns:
+        The config; fields without an option keep their default.
+    """
+    prefix = PREFIXES.get(cls, "") if prefix is None else prefix
+    values: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        dest = _dest(prefix, f.name)
+        if hasattr(args, dest) and getattr(args, dest) is not None:
+            values[f.name] = getattr(args, dest)
+    values.update(overrides)
+    return cls(**values)
+
+
+def config_from_dict(cls: type[T], data: dict[str, Any]) -> T:
+    """Rebuild a config from ``dataclasses.asdict`` output, refusing unknown keys.
+
+    Lists become tuples where the field default is a tuple (JSON and torch round
+    trips turn tuples into lists).
+
+    Args:
+        cls: the config dataclass.
+        data: its fields as a dict.
+
+    Returns:
+        The config.
+
+    Raises:
+        ValueError: on keys the dataclass does not have.
+    """
+    names = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(names))
+    if unknown:
+        raise ValueError(f"{cls.__name__} has no field(s) {', '.join(unknown)}")
+    values = dict(data)
+    for name, value in values.items():
+        if isinstance(value, list) and isinstance(names[name].default, tuple):
+            values[name] = tuple(value)
+    return cls(**values)

@@ -1,0 +1,369 @@
+"""Curriculum-DQN training of QWeb on one task (paper Algorithms 1 and 2, sections 4.2-4.3).
+
+The loop reads top to bottom like CleanRL's ``dqn.py``: collect (one env step with the
+behaviour policy), store, sample, update, sync target, log. One env, one browser page.
+
+Choices worth knowing:
+
+- Truncation is terminal for the target. The step limit is part of the task here: the
+  step that reaches it is a failure with reward -1 already (docs/observation.md), so
+  bootstrapping past it would count the value of a lost episode on top of its penalty.
+  The observation has no clock either, so the state after a truncation is no different
+  from a mid-episode one; treating it as terminal keeps the value of "the limit is near"
+  at the failure the env actually gives.
+- The next observation of a final step is never encoded: the target ignores it
+  (``1 - done``), so the step's own observation is stored in its place.
+- Reward augmentation (section 4.2) is applied here, not in the env, so the replay keeps
+  what was learned from and the logged returns stay the env's sparse ones.
+- Evaluations and checkpoints happen at episode ends after each interval, so a resumed
+  run starts exactly at an episode boundary with nothing half-done.
+- Seeds: see ``trainers.seeding`` (training ``S * 1_000_000 + i``, evaluation a fixed
+  held-out block above every training seed).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium
+import torch
+import torch.nn.functional as F
+from tqdm import tqdm
+
+from agent import (
+    QWeb,
+    QWebConfig,
+    Vocabulary,
+    best_composite_actions,
+    collate,
+    composite_q,
+    encode_observation,
+    max_composite_q,
+    select_actions,
+)
+from browser_env import env_id
+from browser_env.rewards import potential_reward
+from trainers.checkpoint import Checkpoint, CheckpointError, check_compatible, load_checkpoint, save_checkpoint
+from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
+from trainers.evaluate import GreedyPolicy
+from trainers.metrics import EpisodeWindow, MetricsWriter, Timers
+from trainers.plot import plot_learning_curve
+from trainers.replay import ReplayBuffer, ReplayFormatError
+from trainers.rollout import run_episodes
+from trainers.schedules import curriculum_options, exploration_eps
+from trainers.seeding import EVAL_SEED_BASE, capture_rng, restore_rng, seed_everything, train_seed
+
+logger = logging.getLogger(__name__)
+
+CHECKPOINT_NAME = "checkpoint.pt"
+REPLAY_NAME = "replay.pt"
+
+
+@dataclass
+class TrainResult:
+    """What a finished run reports."""
+
+    global_step: int
+    """Env steps taken in total (including before a resume)."""
+    episodes: int
+    """Training episodes finished."""
+    eval: dict[str, Any]
+    """The last greedy evaluation (``run_episodes`` output, without per_episode)."""
+    timers: dict[str, float]
+    """Cumulative seconds per activity."""
+    out_dir: str
+    """The run folder."""
+
+
+def td_update(
+    model: QWeb, target: QWeb, optimizer: torch.optim.Optimizer, rb: ReplayBuffer, config: DQNConfig
+) -> dict[str, float]:
+    """One gradient step on a replayed batch (Huber TD loss on the composite Q, equation 1).
+
+    Returns:
+        ``losses/td_loss`` and ``losses/q_values`` (mean composite Q of the taken actions).
+    """
+    sample = rb.sample(config.batch_size)
+    batch, next_batch = collate(sample.obs), collate(sample.next_obs)
+    q_taken = composite_q(model(batch), sample.actions)  # (B,)
+    with torch.no_grad():
+        q_next = target(next_batch)
+        if config.double_q:
+            # Double DQN: the online net picks the best composite action, the target values it.
+            next_actions = best_composite_actions(model(next_batch))  # (B, 3)
+            next_value = composite_q(q_next, next_actions)  # (B,)
+        else:
+            next_value = max_composite_q(q_next)  # (B,)
+        td_target = sample.rewards + config.gamma * (1.0 - sample.dones) * next_value
+    loss = F.smooth_l1_loss(q_taken, td_target)
+    optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_(model.parameters(), config.max_grad_norm)
+    optimizer.step()
+    return {"losses/td_loss": loss.item(), "losses/q_values": q_taken.mean().item()}
+
+
+@torch.no_grad()
+def sync_target(model: torch.nn.Module, target: torch.nn.Module, tau: float) -> None:
+    """Polyak update ``target <- tau * model + (1 - tau) * target`` (hard copy at tau 1)."""
+    for p, tp in zip(model.parameters(), target.parameters(), strict=True):
+        tp.mul_(1.0 - tau).add_(p, alpha=tau)
+
+
+class Trainer:
+    """One training run in a run folder; ``run()`` trains to ``total_steps``.
+
+    Args:
+        task: task name (``qweb/<task>-v0``).
+        model_config: network and encoding config.
+        dqn: learner config.
+        reward: reward augmentation config.
+        curriculum: curriculum config.
+        total_steps: env steps to reach (counting steps before a resume).
+        out_dir: run folder: metrics.jsonl, checkpoint.pt, replay.pt, learning_curve.png.
+        resume: continue from ``out_dir/checkpoint.pt``.
+        progress: show a tqdm bar.
+        env_kwargs: extra arguments of the env (element_cap, ...).
+    """
+
+    def __init__(
+        self,
+        task: str,
+        model_config: QWebConfig,
+        dqn: DQNConfig,
+        reward: RewardConfig,
+        curriculum: CurriculumConfig,
+        total_steps: int,
+        out_dir: str | Path,
+        resume: bool = False,
+        progress: bool = True,
+        env_kwargs: dict[str, Any] | None = None,
+    ) -> None:
+        """Build networks, optimizer and buffer; restore them when resuming."""
+        self.task, self.model_config, self.dqn = task, model_config, dqn
+        self.reward, self.curriculum = reward, curriculum
+        self.total_steps, self.progress = int(total_steps), progress
+        self.env_kwargs = dict(env_kwargs or {})
+        self.out = Path(out_dir)
+        self.out.mkdir(parents=True, exist_ok=True)
+        # Measured on 2 cores: a batch-64 update takes ~10x longer with 2 threads than with 1
+        # (the threads fight each other and Chromium), so the default is 1.
+        torch.set_num_threads(dqn.torch_threads)
+        self.gen, self.np_rng = seed_everything(dqn.seed)
+        self.vocab = Vocabulary(max_size=model_config.vocab_size)
+        self.model = QWeb(model_config)
+        self.target = QWeb(model_config)
+        self.target.load_state_dict(self.model.state_dict())
+        self.target.requires_grad_(False)
+        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=dqn.learning_rate)
+        self.rb = ReplayBuffer(dqn.buffer_size, seed=dqn.seed)
+        self.global_step = self.episodes = self.updates = 0
+        self.timers = Timers()
+        self.elapsed_before = 0.0
+        self.last_eval: dict[str, Any] = {}
+        if resume:
+            self._restore()
+        self.metrics = MetricsWriter(self.out / "metrics.jsonl", resume_step=self.global_step if resume else None)
+        self.window = EpisodeWindow(100)
+
+    # ------------------------------------------------------------ persistence --
+    def configs(self) -> dict[str, dict[str, Any]]:
+        """All configs as dicts, by name (saved in every checkpoint)."""
+        return {
+            "model": dataclasses.asdict(self.model_config),
+            "dqn": dataclasses.asdict(self.dqn),
+            "reward": dataclasses.asdict(self.reward),
+            "curriculum": dataclasses.asdict(self.curriculum),
+        }
+
+    def save(self) -> None:
+        """Write replay.pt then checkpoint.pt (each atomically), then the learning curve."""
+        self.rb.save(self.out / REPLAY_NAME)
+        ckpt = Checkpoint(
+            task=self.task,
+            model=self.model.state_dict(),
+            target=self.target.state_dict(),
+            optimizer=self.optimizer.state_dict(),
+            vocab=self.vocab.to_dict(),
+            configs=self.configs(),
+            counters={"global_step": self.global_step, "episodes": self.episodes, "updates": self.updates},
+            rng=capture_rng(self.gen, self.np_rng),
+            extra={
+                "replay_pos": self.rb.pos,
+                "replay_len": len(self.rb),
+                "elapsed_seconds": self.elapsed(),
+                "timers": dict(self.timers.seconds),
+            },
+        )
+        save_checkpoint(self.out / CHECKPOINT_NAME, ckpt)
+        self.plot()
+
+    def _restore(self) -> None:
+        ckpt = load_checkpoint(self.out / CHECKPOINT_NAME)
+        check_compatible(ckpt, task=self.task, configs=self.configs())
+        try:
+            self.rb.load(self.out / REPLAY_NAME, obs_cls=type(self._probe_obs()))
+        except ReplayFormatError as exc:
+            raise CheckpointError(f"cannot resume from {self.out}: {exc}") from exc
+        if (self.rb.pos, len(self.rb)) != (ckpt.extra.get("replay_pos"), ckpt.extra.get("replay_len")):
+            raise CheckpointError(f"{self.out}: replay.pt does not belong to checkpoint.pt (interrupted save?)")
+        self.vocab = Vocabulary.from_dict(ckpt.vocab)
+        self.model.load_state_dict(ckpt.model)
+        self.target.load_state_dict(ckpt.target)
+        self.optimizer.load_state_dict(ckpt.optimizer)
+        restore_rng(ckpt.rng, self.gen, self.np_rng)
+        self.global_step = ckpt.counters["global_step"]
+        self.episodes = ckpt.counters["episodes"]
+        self.updates = ckpt.counters.get("updates", 0)
+        self.elapsed_before = float(ckpt.extra.get("elapsed_seconds", 0.0))
+        self.timers = Timers(ckpt.extra.get("timers"))
+        logger.info("resumed %s at step %d, episode %d", self.out, self.global_step, self.episodes)
+
+    def _probe_obs(self) -> Any:
+        # The EncodedObs type, from a tiny observation (the replay restores that type).
+        obs = {"utterance": "", "fields": ({"key": "k", "value": "v"},), "elements": ()}
+        return encode_observation(obs, Vocabulary(max_size=2), self.model_config, grow=False)
+
+    def elapsed(self) -> float:
+        """Wall-clock seconds of the run, including before a resume."""
+        return self.elapsed_before + time.perf_counter() - self._t0
+
+    def plot(self) -> None:
+        """Redraw learning_curve.png from metrics.jsonl."""
+        title = f"{self.task}: {self.curriculum.kind} curriculum, augment={self.reward.augment}"
+        plot_learning_curve(self.out / "metrics.jsonl", self.out / "learning_curve.png", title)
+
+    # ---------------------------------------------------------------- pieces --
+    def encode(self, obs: dict) -> Any:
+        """Encode an observation, growing the vocabulary (training)."""
+        with self.timers.time("encode"):
+            return encode_observation(obs, self.vocab, self.model_config, grow=True)
+
+    def start_episode(self, env: gymnasium.Env) -> tuple[dict, dict, float]:
+        """Reset the env for the next training episode with the curriculum's options."""
+        seed = train_seed(self.dqn.seed, self.episodes)
+        with self.timers.time("env"):
+            options, level = curriculum_options(self.curriculum, self.global_step, self.n_goal, self.np_rng)
+            obs, info = env.reset(seed=seed, options=options or None)
+            if self.curriculum.kind == "goal-sim" and len(info["goal"]) != self.n_goal:
+                # This episode has another number of goal items: redraw the subset for it.
+                self.n_goal = len(info["goal"])
+                options, level = curriculum_options(self.curriculum, self.global_step, self.n_goal, self.np_rng)
+                obs, info = env.reset(seed=seed, options=options or None)
+        return obs, info, level
+
+    def evaluate(self, env: gymnasium.Env) -> dict[str, Any]:
+        """Greedy evaluation on the held-out seeds; logs ``eval/*``."""
+        policy = GreedyPolicy(self.model, self.vocab, self.model_config)
+        with self.timers.time("eval"):
+            result = run_episodes(env, policy, self.dqn.eval_episodes, EVAL_SEED_BASE)
+        self.last_eval = {k: v for k, v in result.items() if k != "per_episode"}
+        self.metrics.write(
+            self.global_step,
+            {
+                "eval/success_rate": result["success_rate"],
+                "eval/mean_reward": result["mean_reward"],
+                "eval/mean_steps": result["mean_steps"],
+                "time/wall_seconds": round(self.elapsed(), 3),
+            },
+        )
+        logger.info("step %d: eval success %.3f", self.global_step, result["success_rate"])
+        return result
+
+    # ------------------------------------------------------------------ loop --
+    def run(self) -> TrainResult:  # noqa: C901 - the loop is meant to read in one piece
+        """Train until ``total_steps`` env steps; checkpoint and evaluate along the way."""
+        self._t0 = time.perf_counter()
+        dqn = self.dqn
+        env = gymnasium.make(env_id(self.task), **self.env_kwargs)
+        bar = tqdm(total=self.total_steps, initial=self.global_step, unit="step", disable=not self.progress)
+        try:
+            with self.timers.time("env"):
+                _, probe = env.reset(seed=train_seed(dqn.seed, self.episodes))
+            self.n_goal = len(probe["goal"])
+            next_eval = self._next_multiple(dqn.eval_interval)
+            next_ckpt = self._next_multiple(dqn.checkpoint_interval)
+            obs, info, level = self.start_episode(env)
+            enc, potential = self.encode(obs), float(info["potential"])
+            ep_reward, ep_len = 0.0, 0
+            last: dict[str, float] = {}
+            while self.global_step < self.total_steps:
+                # 1. collect: one step of the behaviour policy (Algorithm 2: sample Cat(o)).
+                eps = exploration_eps(dqn, self.total_steps, self.global_step)
+                with self.timers.time("act"), torch.no_grad():
+                    q = self.model(collate([enc]))
+                    row = select_actions(q, dqn.exploration, epsilon=eps, temperature=dqn.temperature,
+                                         generator=self.gen)[0]
+                action = {"element": int(row[0]), "kind": int(row[1]), "field": int(row[2])}
+                with self.timers.time("env"):
+                    next_obs, reward, terminated, truncated, info = env.step(action)
+                done = terminated or truncated
+                learn_reward = float(reward)
+                if self.reward.augment:  # section 4.2
+                    learn_reward += potential_reward(potential, float(info["potential"]), self.reward.gamma)
+                potential = float(info["potential"])
+                next_enc = enc if done else self.encode(next_obs)
+                # 2. store
+                self.rb.add(enc, row, learn_reward, next_enc, done)
+                enc = next_enc
+                self.global_step += 1
+                ep_reward += float(reward)
+                ep_len += 1
+                bar.update(1)
+                # 3-4. sample and update
+                if self.global_step >= dqn.learning_starts and self.global_step % dqn.train_freq == 0:
+                    with self.timers.time("update"):
+                        for _ in range(dqn.gradient_steps):
+                            last = td_update(self.model, self.target, self.optimizer, self.rb, dqn)
+                            self.updates += 1
+                # 5. sync target
+                if self.global_step % dqn.target_update_interval == 0:
+                    sync_target(self.model, self.target, dqn.tau)
+                # 6. log
+                if self.global_step % dqn.log_interval == 0:
+                    self.metrics.write(self.global_step, {
+                        **self.window.summary(), **last,
+                        "rollout/episodes": self.episodes,
+                        "rollout/exploration_eps": eps if dqn.exploration == "epsilon" else None,
+                        "curriculum/p" if self.curriculum.kind != "goal-sim" else "curriculum/k_frac": level,
+                        "replay/size": len(self.rb),
+                        "time/wall_seconds": round(self.elapsed(), 3),
+                        "time/steps_per_second": round(self.global_step / max(self.elapsed(), 1e-9), 2),
+                        **self.timers.as_metrics(),
+                    })
+                if not done:
+                    continue
+                self.episodes += 1
+                self.window.add(bool(info["success"]), ep_reward, ep_len)
+                summary = self.window.summary()
+                bar.set_postfix(ep=self.episodes, success=f"{summary['rollout/success_rate']:.2f}",
+                                **({"eps": f"{eps:.2f}"} if dqn.exploration == "epsilon" else {}),
+                                **({"p": f"{level:.2f}"} if self.curriculum.kind != "none" else {}))
+                if dqn.eval_interval > 0 and self.global_step >= next_eval:
+                    self.evaluate(env)
+                    next_eval = self._next_multiple(dqn.eval_interval)
+                if dqn.checkpoint_interval > 0 and self.global_step >= next_ckpt:
+                    with self.timers.time("checkpoint"):
+                        self.save()
+                    next_ckpt = self._next_multiple(dqn.checkpoint_interval)
+                obs, info, level = self.start_episode(env)
+                enc, potential = self.encode(obs), float(info["potential"])
+                ep_reward, ep_len = 0.0, 0
+            self.evaluate(env)
+            with self.timers.time("checkpoint"):
+                self.save()
+        finally:
+            bar.close()
+            env.close()
+        return TrainResult(self.global_step, self.episodes, self.last_eval, dict(self.timers.seconds), str(self.out))
+
+    def _next_multiple(self, interval: int) -> int:
+        """The first multiple of ``interval`` above the current step."""
+        if interval <= 0:
+            return self.total_steps + 1
+        return (self.global_step // interval + 1) * interval

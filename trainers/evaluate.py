@@ -1,0 +1,93 @@
+"""Greedy evaluation of a QWeb policy (a live network or a checkpoint)."""
+
+from __future__ import annotations
+
+import logging
+import os
+from typing import Any
+
+import torch
+
+from agent import QOutput, collate, encode_observation, select_actions
+from trainers.checkpoint import load_policy
+from trainers.rollout import run_episodes
+
+logger = logging.getLogger(__name__)
+
+
+class GreedyPolicy:
+    """Acts greedily with a QWeb network; the ``trainers.rollout.Policy`` protocol.
+
+    Words never seen in training map to ``<unk>`` (the vocabulary does not grow).
+
+    Args:
+        model: the ``agent.QWeb`` network.
+        vocab: its ``agent.Vocabulary``.
+        config: its ``agent.QWebConfig``.
+        name: how evaluation results name the policy.
+    """
+
+    def __init__(
+        self, model: torch.nn.Module, vocab: Any, config: Any, name: str = "qweb", task: str | None = None
+    ) -> None:
+        """Wrap the network."""
+        self.model = model
+        self.vocab = vocab
+        self.config = config
+        self.name = name
+        self.task = task
+
+    @torch.no_grad()
+    def q_values(self, obs: dict) -> QOutput:
+        """Q values of every atomic action in ``obs`` (batch of one)."""
+        was_training = self.model.training
+        self.model.eval()
+        try:
+            enc = encode_observation(obs, self.vocab, self.config, grow=False)
+            return self.model(collate([enc]))
+        finally:
+            self.model.train(was_training)
+
+    def greedy_action(self, obs: dict) -> dict:
+        """The greedy env action for an observation."""
+        return self.action_from_q(self.q_values(obs))
+
+    @staticmethod
+    def action_from_q(q: QOutput) -> dict:
+        """The greedy env action of a batch-of-one ``QOutput``."""
+        e, k, f = select_actions(q, "greedy")[0].tolist()
+        return {"element": int(e), "kind": int(k), "field": int(f)}
+
+    def act(self, env: Any, obs: dict, info: dict | None = None) -> dict:
+        """The greedy action (signature of ``trainers.rollout.Policy``; env and info unused)."""
+        return self.greedy_action(obs)
+
+
+def make_checkpoint_policy(path: str | os.PathLike) -> GreedyPolicy:
+    """Load a checkpoint as a greedy policy for ``qweb eval --policy PATH``.
+
+    Raises:
+        trainers.checkpoint.CheckpointError: when the checkpoint cannot be used.
+    """
+    loaded = load_policy(path)
+    return GreedyPolicy(loaded.model, loaded.vocab, loaded.config, name=str(path), task=loaded.task)
+
+
+def evaluate_checkpoint(env: Any, path: str | os.PathLike, episodes: int, seed: int) -> dict:
+    """Greedy evaluation of a checkpoint on episodes ``seed + i``.
+
+    Args:
+        env: the task's environment (``gymnasium.make("qweb/<task>-v0")``).
+        path: checkpoint file.
+        episodes: number of episodes.
+        seed: seed of the first episode.
+
+    Returns:
+        ``{task, policy, episodes, success_rate, mean_reward, mean_steps, per_episode}`` as
+        ``trainers.rollout.run_episodes`` gives for the oracle and random baselines.
+    """
+    policy = make_checkpoint_policy(path)
+    task = env.unwrapped.task.name
+    if policy.task != task:
+        logger.warning("checkpoint %s was trained on %s, evaluating on %s", path, policy.task, task)
+    return run_episodes(env, policy, episodes, seed)

@@ -1,0 +1,85 @@
+"""Schedules of exploration and curricula, as plain functions of the env step."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from trainers.config import CurriculumConfig, DQNConfig
+
+
+def linear_schedule(start: float, end: float, duration: int, step: int) -> float:
+    """Interpolate linearly from ``start`` to ``end`` over ``duration`` steps, then hold.
+
+    Args:
+        start: value at step 0.
+        end: value from step ``duration`` on.
+        duration: steps of the ramp; 0 or less means ``end`` at once.
+        step: current step.
+
+    Returns:
+        The value at ``step``.
+    """
+    if duration <= 0:
+        return end
+    frac = min(max(step / duration, 0.0), 1.0)
+    return start + frac * (end - start)
+
+
+def exploration_eps(config: DQNConfig, total_steps: int, step: int) -> float:
+    """Epsilon of the epsilon-greedy behaviour policy (SB3 ``exploration_fraction``)."""
+    duration = int(config.exploration_fraction * total_steps)
+    return linear_schedule(config.exploration_initial_eps, config.exploration_final_eps, duration, step)
+
+
+def warm_start_p(config: CurriculumConfig, step: int) -> float:
+    """Warm-start probability p: ``initial_p`` decaying linearly to 0 over ``decay_steps``.
+
+    Paper section 4.3: "start p with a large number (such as 0.85) and gradually decay
+    towards 0.0 over a predefined number of steps".
+    """
+    return linear_schedule(config.initial_p, 0.0, config.decay_steps, step)
+
+
+def goal_subset_size(config: CurriculumConfig, step: int, n_goal: int) -> int:
+    """Goal simulation's K: 1 at step 0, growing linearly to all ``n_goal`` items.
+
+    Args:
+        config: the curriculum config (``decay_steps`` is the length of the ramp).
+        step: current env step.
+        n_goal: goal items of the episode.
+
+    Returns:
+        K in ``[1, n_goal]`` (``n_goal`` from ``decay_steps`` on; 0 when there are no items).
+    """
+    if n_goal <= 0:
+        return 0
+    k = linear_schedule(1.0, float(n_goal), config.decay_steps, step)
+    return int(min(n_goal, max(1, round(k))))
+
+
+def curriculum_options(
+    config: CurriculumConfig, step: int, n_goal: int, rng: np.random.Generator
+) -> tuple[dict, float]:
+    """Reset options for the next training episode and the curriculum level.
+
+    Args:
+        config: the curriculum config.
+        step: current env step.
+        n_goal: goal items of the task's episodes (used by goal simulation).
+        rng: source of the random goal subset.
+
+    Returns:
+        ``(options, level)``: ``options`` for ``env.reset`` (empty when the curriculum is
+        off or over) and the level to log (p for warm-start, K / n_goal for goal-sim,
+        0 for none).
+    """
+    if config.kind == "warm-start":
+        p = warm_start_p(config, step)
+        return ({"warm_start_p": p} if p > 0 else {}), p
+    if config.kind == "goal-sim":
+        k = goal_subset_size(config, step, n_goal)
+        if k >= n_goal:
+            return {}, 1.0
+        subset = sorted(int(i) for i in rng.choice(n_goal, size=k, replace=False))
+        return {"goal_subset": subset}, k / n_goal
+    return {}, 0.0

@@ -1,0 +1,147 @@
+"""What ``qweb train`` and ``qweb record`` call (the parser itself lives in ``trainers.cli``).
+
+The options are generated from the config dataclasses (``trainers.config``), so every
+hyper-parameter has a flag with its docstring as help. This module is CLI code: it
+prints its summary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+from agent import QWebConfig
+from trainers.config import CurriculumConfig, DQNConfig, RewardConfig, add_config_arguments, config_from_args
+from trainers.evaluate import GreedyPolicy, make_checkpoint_policy
+
+__all__ = [
+    "add_record_arguments",
+    "add_train_arguments",
+    "build_configs",
+    "make_checkpoint_policy",
+    "run_record",
+    "run_train",
+]
+
+
+def _has_option(parser: argparse.ArgumentParser, flag: str) -> bool:
+    # The lead's parser may already define --task/--seed; argparse has no public lookup.
+    return flag in parser._option_string_actions
+
+
+def _add(parser: argparse.ArgumentParser, flag: str, **kwargs: object) -> None:
+    if not _has_option(parser, flag):
+        parser.add_argument(flag, **kwargs)
+
+
+def add_train_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``qweb train`` (those already on ``parser`` are left alone)."""
+    _add(parser, "--task", required=True, help="task name, e.g. enter-text")
+    _add(parser, "--steps", type=int, default=10_000, help="env steps to train in total (default: 10000)")
+    _add(parser, "--out", required=True, help="run folder (metrics.jsonl, checkpoint.pt, learning_curve.png)")
+    _add(parser, "--resume", action="store_true", help="continue the run in --out from its checkpoint.pt")
+    _add(parser, "--element-cap", type=int, default=100, help="most DOM elements observed (default: 100)")
+    _add(parser, "--no-progress", action="store_true", help="hide the progress bar")
+    groups = (
+        ("model", QWebConfig, ""),
+        ("dqn", DQNConfig, None),
+        ("reward augmentation", RewardConfig, None),
+        ("curriculum", CurriculumConfig, None),
+    )
+    for title, cls, prefix in groups:
+        group = parser.add_argument_group(title)
+        skip = tuple(name for name in ("seed",) if _has_option(parser, f"--{name}"))
+        add_config_arguments(group, cls, prefix=prefix, skip=skip)
+
+
+def build_configs(args: argparse.Namespace) -> tuple[QWebConfig, DQNConfig, RewardConfig, CurriculumConfig]:
+    """The four configs from parsed ``qweb train`` arguments."""
+    return (
+        config_from_args(QWebConfig, args, prefix=""),
+        config_from_args(DQNConfig, args),
+        config_from_args(RewardConfig, args),
+        config_from_args(CurriculumConfig, args),
+    )
+
+
+def run_train(args: argparse.Namespace) -> int:
+    """Train; print the final evaluation. Returns the exit status."""
+    from trainers.dqn import Trainer
+
+    model_cfg, dqn_cfg, reward_cfg, curriculum_cfg = build_configs(args)
+    out = Path(args.out)
+    if not args.resume and (out / "checkpoint.pt").exists():
+        raise ValueError(f"{out} already holds a run; pass --resume to continue it or choose another --out")
+    trainer = Trainer(
+        args.task,
+        model_cfg,
+        dqn_cfg,
+        reward_cfg,
+        curriculum_cfg,
+        total_steps=args.steps,
+        out_dir=out,
+        resume=args.resume,
+        progress=not getattr(args, "no_progress", False) and sys.stderr.isatty(),
+        env_kwargs={"element_cap": getattr(args, "element_cap", 100)},
+    )
+    result = trainer.run()
+    summary = {
+        "task": args.task,
+        "global_step": result.global_step,
+        "episodes": result.episodes,
+        "eval": result.eval,
+        "time": {k: round(v, 2) for k, v in result.timers.items()},
+        "out": result.out_dir,
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    ev = result.eval
+    print(
+        f"{args.task}: {result.global_step} steps, {result.episodes} episodes; greedy eval on "
+        f"{ev.get('episodes', 0)} held-out seeds: success {ev.get('success_rate', float('nan')):.3f}, "
+        f"mean reward {ev.get('mean_reward', float('nan')):.3f}"
+    )
+    print(f"checkpoint: {out / 'checkpoint.pt'}  curve: {out / 'learning_curve.png'}")
+    return 0
+
+
+def add_record_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``qweb record``."""
+    _add(parser, "--task", required=True, help="task name")
+    _add(parser, "--policy", required=True, help="oracle, random, or a checkpoint path")
+    _add(parser, "--episodes", type=int, default=3, help="episodes to record (default: 3)")
+    _add(parser, "--out", required=True, help="output folder")
+    _add(parser, "--seed", type=int, default=0, help="episode i uses seed SEED+i (default: 0)")
+    _add(parser, "--element-cap", type=int, default=100, help="most DOM elements observed (default: 100)")
+
+
+def _record_policy(spec: str) -> object:
+    from trainers.rollout import OraclePolicy, RandomPolicy
+
+    if spec == "oracle":
+        return OraclePolicy()
+    if spec == "random":
+        return RandomPolicy()
+    if not os.path.exists(spec):
+        raise ValueError(f"--policy must be oracle, random or an existing checkpoint file; {spec!r} is none of these")
+    return make_checkpoint_policy(spec)
+
+
+def run_record(args: argparse.Namespace) -> int:
+    """Record episodes with screenshots, traces and HTML reports. Returns the exit status."""
+    from browser_env import make_env
+    from trainers.record import record
+
+    policy = _record_policy(args.policy)
+    env = make_env(args.task, element_cap=getattr(args, "element_cap", 100))
+    try:
+        results = record(env, policy, args.episodes, args.out, seed=args.seed)
+    finally:
+        env.close()
+    wins = sum(r["success"] for r in results)
+    kind = "greedy checkpoint" if isinstance(policy, GreedyPolicy) else args.policy
+    print(f"{args.task}: recorded {len(results)} episodes of {kind} ({wins} successes) in {args.out}")
+    print(f"open {Path(args.out) / 'index.html'}")
+    return 0
