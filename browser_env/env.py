@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import json
 import logging
 from typing import Any
 from urllib.parse import urldefrag
@@ -27,6 +28,7 @@ from browser_env.tasks import TaskSpec, get_task
 
 logger = logging.getLogger(__name__)
 
+_CALL = "([m, a]) => JSON.stringify(__qweb[m](...a))"
 _CONTEXT_GONE = ("Execution context was destroyed", "Target page, context or browser has been closed", "navigat")
 
 
@@ -108,12 +110,17 @@ class WebEnv(gym.Env):
         """The live Playwright page (for screenshots and debugging)."""
         return self._session.open()
 
-    def _call(self, script: str, arg: Any = None) -> Any:
+    def _call(self, method: str, *args: Any) -> Any:
+        """Call ``__qweb.<method>(*args)`` in the page; one round trip.
+
+        The page answers with a JSON string: Playwright validates structured results
+        field by field, which costs more than the whole step on big trees.
+        """
         page = self._session.open()
         dog = watchdog()
         dog.arm(self.call_timeout)
         try:
-            out = page.evaluate(script, arg)
+            out = json.loads(page.evaluate(_CALL, [method, list(args)]))
         except PlaywrightError as exc:
             dog.disarm()
             raise self._failure(exc, page) from exc
@@ -198,13 +205,13 @@ class WebEnv(gym.Env):
     def _start(self, page_seed: int, page_options: dict) -> dict:
         if not self._loaded or not self._on_task_page():
             self._load()
-        return self._call("([s, o, c]) => __qweb.reset(s, o, c)", [page_seed, page_options, self._opts])
+        return self._call("reset", page_seed, page_options, self._opts)
 
     def _warm_start(self, instruction: dict, page_seed: int, p: float) -> dict:
         # Algorithm 1: each (non-terminal) goal item is pre-solved by the oracle with prob. p.
         rng = np.random.default_rng([page_seed, 7919])
         items = [i for i, g in enumerate(instruction["goal"]) if not g["terminal"] and rng.random() < p]
-        return self._call("([i, n, c]) => __qweb.runOracle(i, n, c)", [items, 50, self._opts])
+        return self._call("runOracle", items, 50, self._opts)
 
     def step(self, action: dict | WebAction) -> tuple[dict, float, bool, bool, dict]:
         """Take one composite action."""
@@ -214,12 +221,12 @@ class WebEnv(gym.Env):
         web, invalid = self._resolve(action)
         navigated = None
         if web is None:
-            out = self._call("(c) => __qweb.observe(c)", self._opts)
+            out = self._call("observe", self._opts)
         else:
             text = self._fields[web.field][1] if web.kind == ActionKind.TYPE else ""
-            arg = [{"kind": "click" if web.kind == ActionKind.CLICK else "type", "ref": web.ref, "text": text}, self._opts]
+            act = {"kind": "click" if web.kind == ActionKind.CLICK else "type", "ref": web.ref, "text": text}
             try:
-                out = self._call("([a, c]) => __qweb.step(a, c)", arg)
+                out = self._call("step", act, self._opts)
                 invalid = out.get("invalid")
                 navigated = out.get("navigated")
             except BrowserCrashedError as exc:
@@ -309,7 +316,7 @@ class WebEnv(gym.Env):
         """The oracle's next action as an env action dict, or None when it has nothing to do."""
         if self._done or self._obs is None:
             return None
-        a = self._call("([i]) => __qweb.oracleAction(i, true)", [goal_items])
+        a = self._call("oracleAction", goal_items, True)
         if a is None:
             return None
         refs = [e["ref"] for e in self._obs["elements"]]
@@ -319,7 +326,7 @@ class WebEnv(gym.Env):
 
     def snapshot_html(self) -> str:
         """The current page as HTML with live state in ``data-qweb-*`` attributes."""
-        return self._call("(c) => __qweb.snapshot(c)", self._opts)
+        return self._call("snapshot", self._opts)
 
     def render(self) -> np.ndarray | None:
         """An RGB screenshot of the page when ``render_mode='rgb_array'``."""

@@ -15,7 +15,7 @@ def test_live_and_static_extraction_agree_on_first_page(task):
     env = browser_env.make_env(task).unwrapped
     try:
         obs, _ = env.reset(seed=11)
-        live = env._call("(c) => __qweb.extract(c)", {"cap": 100})
+        live = env._call("extract", {"cap": 100})
         static = extract_static(env.snapshot_html(), cap=100)
     finally:
         env.close()
