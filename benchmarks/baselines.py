@@ -29,12 +29,15 @@ def main() -> None:
             r = run_episodes(env, RandomPolicy(), args.episodes, args.seed)
         finally:
             env.close()
-        rows.append({"task": task, "oracle": o["success_rate"], "oracle_steps": o["mean_steps"],
-                     "random": r["success_rate"], "random_reward": r["mean_reward"]})
+        rows.append(
+            {"task": task, "oracle": o["success_rate"], "oracle_steps": o["mean_steps"],
+             "random": r["success_rate"], "random_reward": r["mean_reward"]}
+        )
         print(rows[-1], flush=True)
     out = Path(args.out)
     out.mkdir(exist_ok=True)
-    (out / "baselines.json").write_text(json.dumps({"machine": machine(), "episodes": args.episodes, "rows": rows}, indent=1) + "\n")
+    summary = {"machine": machine(), "episodes": args.episodes, "rows": rows}
+    (out / "baselines.json").write_text(json.dumps(summary, indent=1) + "\n")
     lines = [
         f"# Oracle and random policy, {args.episodes} episodes per task (seeds {args.seed}..)",
         "",
@@ -45,7 +48,8 @@ def main() -> None:
         "|---|---|---|---|---|",
     ]
     for r in rows:
-        lines.append(f"| {r['task']} | {r['oracle']:.2f} | {r['oracle_steps']:.1f} | {r['random']:.2f} | {r['random_reward']:.2f} |")
+        cells = [r["task"], f"{r['oracle']:.2f}", f"{r['oracle_steps']:.1f}", f"{r['random']:.2f}", f"{r['random_reward']:.2f}"]
+        lines.append("| " + " | ".join(cells) + " |")
     (out / "baselines.md").write_text("\n".join(lines) + "\n")
 
 

@@ -20,7 +20,7 @@ def env_id(task: str) -> str:
 
 
 def _register_all() -> None:
-    for name, spec in bundled_tasks().items():
+    for name in bundled_tasks():
         if env_id(name) not in registry:
             register(
                 id=env_id(name),

@@ -20,7 +20,7 @@ def test_live_and_static_extraction_agree_on_first_page(task):
     finally:
         env.close()
     assert len(live["elements"]) == len(static["elements"]) > 0
-    for a, b in zip(live["elements"], static["elements"]):
+    for a, b in zip(live["elements"], static["elements"], strict=True):
         assert b["bbox"] == pytest.approx(a["bbox"], abs=0.01)
         a, b = dict(a, bbox=None), dict(b, bbox=None)
         assert a == b
