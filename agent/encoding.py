@@ -169,6 +169,46 @@ def _similarities(part: set[str], part_seq: tuple[str, ...], attr: set[str],
             float(part_seq == attr_seq))
 
 
+class _Matches:
+    """Word matches of one observation's elements with its instruction fields (sparse lists)."""
+
+    def __init__(self, fields: tuple[dict[str, Any], ...], n_tok: int) -> None:
+        self.n_tok = n_tok
+        self.keys = [tokenize(str(f["key"])) for f in fields]
+        self.values = [tokenize(str(f["value"])) for f in fields]
+        # Per field: ((key set, key sequence), (value set, value sequence)).
+        self.parts = [((set(k), tuple(k)), (set(v), tuple(v))) for k, v in zip(self.keys, self.values, strict=True)]
+        self.field_words = [set(k) | set(v) for k, v in zip(self.keys, self.values, strict=True)]
+        self.all_words: set[str] = set().union(*self.field_words)
+        self.ov_pos: list[tuple[int, int]] = []
+        self.ov_tok: list[str] = []
+        self.ov_w: list[float] = []
+        self.sh_pos: list[tuple[int, int, int]] = []
+        self.sh_val: list[float] = []
+
+    def add_element(self, i: int, attributes: list[list[str]]) -> None:
+        """Record element ``i``'s overlaps and shallow features; ``attributes``: its words per attribute."""
+        n_attr = len(ATTRIBUTES)
+        for f, fwords in enumerate(self.field_words):
+            overlaps: list[list[str]] = []  # the overlap words of each attribute that has some
+            for a, words in enumerate(attributes):
+                if not words or fwords.isdisjoint(words):
+                    continue
+                overlaps.append(list(dict.fromkeys(w for w in words if w in fwords))[: self.n_tok])
+                attr, attr_seq = set(words), tuple(words)
+                for p, (part, part_seq) in enumerate(self.parts[f]):
+                    base = (p * n_attr + a) * N_SIMILARITIES
+                    for k, sim in enumerate(_similarities(part, part_seq, attr, attr_seq)):
+                        if sim:
+                            self.sh_pos.append((i, f, base + k))
+                            self.sh_val.append(sim)
+            for common in overlaps:
+                w = 1.0 / (len(common) * len(overlaps))
+                self.ov_pos.extend((i, f) for _ in common)
+                self.ov_tok.extend(common)
+                self.ov_w.extend(w for _ in common)
+
+
 def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfig,
                        grow: bool = True) -> EncodedObs:
     """Encode an env observation (docs/observation.md) once, for the policy and the replay buffer.
@@ -188,78 +228,40 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
     """
     if vocab.max_size > config.vocab_size:
         raise ValueError(f"vocabulary max_size {vocab.max_size} > config.vocab_size {config.vocab_size}")
-    n_tok, n_attr = config.attr_tokens, len(ATTRIBUTES)
-    id_dtype = np.int16 if config.vocab_size <= np.iinfo(np.int16).max else np.int32
-    instr = obs["fields"]
-    n_fields = len(instr)
+    n_fields = len(obs["fields"])
     if n_fields > config.max_fields:
         raise ValueError(f"{n_fields} instruction fields > config.max_fields {config.max_fields}")
-
-    key_tokens = np.zeros((n_fields, config.field_tokens), dtype=id_dtype)
-    value_tokens = np.zeros((n_fields, config.field_tokens), dtype=id_dtype)
-    parts: list[tuple[tuple[set[str], tuple[str, ...]], ...]] = []  # per field: (key, value)
-    field_words: list[set[str]] = []
-    for f, field in enumerate(instr):
-        key, value = tokenize(str(field["key"])), tokenize(str(field["value"]))
-        k_ids = vocab.ids(key[: config.field_tokens], grow)
-        v_ids = vocab.ids(value[: config.field_tokens], grow)
-        key_tokens[f, : len(k_ids)] = k_ids
-        value_tokens[f, : len(v_ids)] = v_ids
-        parts.append(((set(key), tuple(key)), (set(value), tuple(value))))
-        field_words.append(set(key) | set(value))
-    all_words = set().union(*field_words) if field_words else set()
+    n_tok, ft = config.attr_tokens, config.field_tokens
+    id_dtype = np.int16 if config.vocab_size <= np.iinfo(np.int16).max else np.int32
+    matches = _Matches(tuple(obs["fields"]), n_tok)
+    key_tokens = np.zeros((n_fields, ft), dtype=id_dtype)
+    value_tokens = np.zeros((n_fields, ft), dtype=id_dtype)
+    for f in range(n_fields):
+        for out, words in ((key_tokens, matches.keys[f]), (value_tokens, matches.values[f])):
+            ids = vocab.ids(words[:ft], grow)
+            out[f, : len(ids)] = ids
 
     elements = obs["elements"]
     n_el = len(elements)
-    tokens = np.zeros((n_el, n_attr, n_tok), dtype=id_dtype)
+    tokens = np.zeros((n_el, len(ATTRIBUTES), n_tok), dtype=id_dtype)
     flags = np.zeros((n_el, N_FLAGS), dtype=np.uint8)
     allowed = np.zeros(n_el, dtype=bool)
     typeable = np.zeros(n_el, dtype=bool)
     refs: list[int] = [int(el["ref"]) for el in elements]
     index_of = {r: i for i, r in enumerate(refs)}
     parent = np.array([index_of.get(int(el["parent"]), -1) for el in elements], dtype=np.int16)
-    ov_pos: list[tuple[int, int]] = []
-    ov_tok: list[str] = []
-    ov_w: list[float] = []
-    sh_pos: list[tuple[int, int, int]] = []
-    sh_val: list[float] = []
-
     for i, el in enumerate(elements):
-        tag = str(el.get("tag", ""))
-        interactive, text_like = tag in INTERACTIVE_TAGS, takes_text(el)
+        interactive, text_like = str(el.get("tag", "")) in INTERACTIVE_TAGS, takes_text(el)
         flags[i] = [int(bool(el.get(k, 0))) for k in FLAGS] + [interactive, text_like]
         allowed[i] = bool(el.get("visible", 1)) and (bool(el.get("leaf", 0)) or interactive)
         typeable[i] = text_like
-        # Per field: the overlap word lists of each attribute that has one.
-        overlaps: list[list[list[str]]] = [[] for _ in range(n_fields)]
-        for a, name in enumerate(ATTRIBUTES):
-            words = tokenize(str(el.get(name, "")))
-            if not words:
-                continue
-            ids = vocab.ids(words[:n_tok], grow)
-            tokens[i, a, : len(ids)] = ids
-            attr = set(words)
-            if attr.isdisjoint(all_words):
-                continue
-            attr_seq = tuple(words)
-            for f in range(n_fields):
-                if attr.isdisjoint(field_words[f]):
-                    continue
-                common = list(dict.fromkeys(w for w in words if w in field_words[f]))
-                overlaps[f].append(common[:n_tok])
-                for p, (part, part_seq) in enumerate(parts[f]):
-                    sims = _similarities(part, part_seq, attr, attr_seq)
-                    base = (p * n_attr + a) * N_SIMILARITIES
-                    for k, s in enumerate(sims):
-                        if s:
-                            sh_pos.append((i, f, base + k))
-                            sh_val.append(s)
-        for f, lists in enumerate(overlaps):
-            for common in lists:
-                w = 1.0 / (len(common) * len(lists))
-                ov_pos.extend((i, f) for _ in common)
-                ov_tok.extend(common)
-                ov_w.extend(w for _ in common)
+        attributes = [tokenize(str(el.get(name, ""))) for name in ATTRIBUTES]
+        for a, words in enumerate(attributes):
+            if words:
+                ids = vocab.ids(words[:n_tok], grow)
+                tokens[i, a, : len(ids)] = ids
+        if not matches.all_words.isdisjoint(w for words in attributes for w in words):
+            matches.add_element(i, attributes)
     if n_el and not allowed.any():
         allowed[:] = True  # nothing qualifies (e.g. all hidden): let the agent act on anything
     typeable &= allowed
@@ -271,11 +273,11 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
         parent=torch.from_numpy(parent),
         key_tokens=torch.from_numpy(key_tokens),
         value_tokens=torch.from_numpy(value_tokens),
-        overlap_pos=torch.tensor(ov_pos, dtype=torch.int16).reshape(-1, 2),
-        overlap_token=torch.tensor(vocab.ids(ov_tok, grow), dtype=torch.int32),
-        overlap_weight=torch.tensor(ov_w, dtype=torch.float32),
-        shallow_pos=torch.tensor(sh_pos, dtype=torch.int16).reshape(-1, 3),
-        shallow_value=torch.tensor(sh_val, dtype=torch.float32),
+        overlap_pos=torch.tensor(matches.ov_pos, dtype=torch.int16).reshape(-1, 2),
+        overlap_token=torch.tensor(vocab.ids(matches.ov_tok, grow), dtype=torch.int32),
+        overlap_weight=torch.tensor(matches.ov_w, dtype=torch.float32),
+        shallow_pos=torch.tensor(matches.sh_pos, dtype=torch.int16).reshape(-1, 3),
+        shallow_value=torch.tensor(matches.sh_val, dtype=torch.float32),
         element_allowed=torch.from_numpy(allowed),
         type_allowed=torch.from_numpy(typeable),
     )

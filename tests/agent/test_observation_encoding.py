@@ -65,7 +65,7 @@ def test_overlap_weights_average_words_then_attributes() -> None:
                       [element(0, tag="input", id="from", placeholder="san francisco ca")])
     vocab = Vocabulary(1000)
     enc = encode_observation(obs, vocab, CONFIG)
-    got = {vocab.word(t): w for t, w in zip(enc.overlap_token.tolist(), enc.overlap_weight.tolist())}
+    got = {vocab.word(t): w for t, w in zip(enc.overlap_token.tolist(), enc.overlap_weight.tolist(), strict=True)}
     # Two attributes overlap: id ("from", 1 word) and placeholder ("san", "francisco").
     assert got == pytest.approx({"from": 0.5, "san": 0.25, "francisco": 0.25})
 
@@ -119,7 +119,7 @@ def test_encode_once_collate_twice_gives_equal_tensors() -> None:
     first, second = collate(encoded), collate(encoded)
     for f in dataclasses.fields(first):
         assert torch.equal(getattr(first, f.name), getattr(second, f.name)), f.name
-    for b, e in zip(before, encoded):  # collate leaves the cached encodings alone
+    for b, e in zip(before, encoded, strict=True):  # collate leaves the cached encodings alone
         for k, v in b.items():
             now = getattr(e, k)
             assert torch.equal(v, now) if isinstance(v, torch.Tensor) else v == now

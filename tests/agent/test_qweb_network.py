@@ -1,0 +1,178 @@
+"""QWeb: shapes, masks, padding independence, shallow gates (equations 2 and 3)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import pytest
+import torch
+from qweb_obs import element, login_form, observation
+
+from agent import QWeb, QWebConfig, Vocabulary, collate, encode_observation
+
+CONFIG = QWebConfig(vocab_size=1000)
+
+
+def calendar() -> dict:
+    cells = [element(i + 1, 0, 1, tag="td", text=str(i + 1)) for i in range(12)]
+    return observation([("date", "12/04/2026"), ("note", "hi")],
+                       [element(0, tag="table", leaf=0), *cells])
+
+
+def batch_of(*observations: dict, config: QWebConfig = CONFIG):  # noqa: ANN201
+    vocab = Vocabulary(1000)
+    return collate([encode_observation(o, vocab, config) for o in observations])
+
+
+@pytest.mark.parametrize("shallow", [True, False])
+def test_shapes_and_gradients(shallow: bool) -> None:
+    torch.manual_seed(0)
+    config = dataclasses.replace(CONFIG, shallow=shallow)
+    model = QWeb(config)
+    batch = batch_of(login_form(), calendar(), config=config)
+    q = model(batch)
+    b, n, f = 2, 13, 2
+    assert q.q_element.shape == (b, n) and q.element_mask.shape == (b, n)
+    assert q.q_kind.shape == (b, n, 2) and q.kind_mask.shape == (b, n, 2)
+    assert q.q_field.shape == (b, n, f) and q.field_mask.shape == (b, f)
+    for t in (q.q_element, q.q_kind, q.q_field):
+        assert torch.isfinite(t).all()
+    (q.q_element.sum() + q.q_kind.sum() + q.q_field.sum()).backward()
+    assert model.embedding.weight.grad is not None
+    assert model.embedding.weight.grad.abs().sum() > 0
+
+
+def test_config_is_frozen_and_saveable() -> None:
+    d = dataclasses.asdict(CONFIG)
+    assert QWebConfig(**json.loads(json.dumps(d))) == CONFIG
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        CONFIG.hidden_dim = 3  # type: ignore[misc]
+    with pytest.raises(ValueError):
+        QWebConfig(hidden_dim=7)
+
+
+def test_masks_padding_and_typing() -> None:
+    q = QWeb(CONFIG)(batch_of(login_form(), calendar()))
+    # Row 0 is the login form (8 elements) padded to 13.
+    assert not q.element_mask[0, 8:].any() and not q.kind_mask[0, 8:].any()
+    assert q.element_mask[0, :8].tolist() == [False, True, True, True, True, False, True, True]
+    # Click allowed wherever the element is; type only into the two text boxes.
+    assert torch.equal(q.kind_mask[..., 0], q.element_mask)
+    assert q.kind_mask[0, :, 1].nonzero().flatten().tolist() == [2, 3]
+    assert not q.kind_mask[0, 6, 1]  # typing into the button is masked
+    assert not q.kind_mask[1, :, 1].any()  # nothing in a calendar takes text
+    assert q.field_mask.tolist() == [[True, True], [True, True]]
+
+
+def test_padding_does_not_change_q_values() -> None:
+    torch.manual_seed(0)
+    model = QWeb(CONFIG).eval()
+    vocab = Vocabulary(1000)
+    small = encode_observation(login_form(), vocab, CONFIG)
+    big = encode_observation(calendar(), vocab, CONFIG)
+    alone = model(collate([small]))
+    padded = model(collate([big, small]))
+    n, f = small.n_elements, small.n_fields
+    assert torch.allclose(alone.q_element[0], padded.q_element[1, :n], atol=1e-5)
+    assert torch.allclose(alone.q_kind[0], padded.q_kind[1, :n], atol=1e-5)
+    assert torch.allclose(alone.q_field[0], padded.q_field[1, :n, :f], atol=1e-5)
+
+
+def test_more_fields_than_config_refused() -> None:
+    batch = batch_of(login_form(), config=CONFIG)
+    with pytest.raises(ValueError, match="max_fields"):
+        QWeb(dataclasses.replace(CONFIG, max_fields=1))(batch)
+
+
+def test_shallow_off_has_no_gates() -> None:
+    names = {n for n, _ in QWeb(dataclasses.replace(CONFIG, shallow=False)).named_parameters()}
+    assert not any("gate" in n or "shallow" in n for n in names)
+    names = {n for n, _ in QWeb(CONFIG).named_parameters()}
+    assert {"gate_u", "gate_v"} <= names
+
+
+def test_gates_change_the_output() -> None:
+    torch.manual_seed(0)
+    model = QWeb(CONFIG)
+    batch = batch_of(calendar())
+    with torch.no_grad():
+        q0 = model(batch)
+        model.gate_u.fill_(2.0)
+        q1 = model(batch)
+        model.gate_v.fill_(-2.0)
+        q2 = model(batch)
+    assert not torch.allclose(q0.q_element, q1.q_element)
+    assert torch.equal(q0.q_field, q1.q_field) and torch.equal(q0.q_kind, q1.q_kind)
+    assert not torch.allclose(q1.q_field, q2.q_field)
+    assert torch.equal(q1.q_element, q2.q_element)
+
+
+def test_open_gates_give_the_shallow_q() -> None:
+    torch.manual_seed(0)
+    model = QWeb(CONFIG)
+    batch = batch_of(calendar(), login_form())
+    with torch.no_grad():
+        shallow_el, shallow_f = model.shallow_q(batch)
+        model.gate_u.fill_(40.0)  # sigmoid(u) -> 1 (equation 2)
+        model.gate_v.fill_(40.0)  # sigmoid(v) -> 1 (equation 3)
+        q = model(batch)
+        model.gate_u.fill_(-40.0)
+        model.gate_v.fill_(-40.0)
+        deep = model(batch)
+    assert torch.allclose(q.q_element, shallow_el, atol=1e-6)
+    assert torch.allclose(q.q_field, shallow_f[:, None, :].expand_as(q.q_field), atol=1e-6)
+    deep_model = QWeb(dataclasses.replace(CONFIG, shallow=False))
+    deep_model.load_state_dict(model.state_dict(), strict=False)
+    with torch.no_grad():
+        off = deep_model(batch)
+    assert torch.allclose(deep.q_element, off.q_element, atol=1e-6)
+    assert torch.allclose(deep.q_field, off.q_field, atol=1e-6)
+
+
+def test_shallow_q_prefers_the_matching_cell_after_a_step_towards_it() -> None:
+    # The exact-match feature reaches the shallow element Q: raising its weight raises only the
+    # matching cell's Q (the "12/04/2026" cell below is the only exact match).
+    from agent.encoding import shallow_feature_index
+
+    obs = observation([("date", "12/04/2026")],
+                      [element(0, tag="table", leaf=0), element(1, 0, 1, tag="td", text="4"),
+                       element(2, 0, 1, tag="td", text="12/04/2026")])
+    model = QWeb(CONFIG)
+    batch = batch_of(obs)
+    with torch.no_grad():
+        model.shallow_element_fc.weight.zero_()
+        model.shallow_element_fc.bias.zero_()
+        model.shallow_element_fc.weight[0, shallow_feature_index("value", "text", "exact")] = 1.0
+        q_el, _ = model.shallow_q(batch)
+    assert q_el[0].tolist() == pytest.approx([0.0, 0.0, float(torch.tanh(torch.tensor(1.0)))])
+
+
+def test_shallow_q_matches_a_loop_reference_with_siblings() -> None:
+    # Section 4.1 appends the siblings' shallow encodings; check the vectorised sibling means
+    # against a plain loop over the tree.
+    torch.manual_seed(1)
+    model = QWeb(CONFIG)
+    obs = observation(
+        [("date", "12/04/2026"), ("to", "LA")],
+        [element(0, tag="div", leaf=0), element(1, 0, 1, tag="span", text="4"),
+         element(2, 0, 1, tag="span", text="LA"), element(3, 0, 1, tag="div", leaf=0),
+         element(4, 3, 2, tag="td", text="12"), element(5, 3, 2, tag="td", text="to LA"),
+         element(6, 3, 2, tag="td", text="2026"), element(7, 99, 1, tag="b", text="4")],
+    )
+    batch = batch_of(obs, login_form())
+    with torch.no_grad():
+        q_el, q_f = model.shallow_q(batch)
+        s = batch.shallow[0]  # (N, F, S)
+        n = int(batch.element_valid[0].sum())
+        parent = batch.parent[0].tolist()
+        rows = []
+        for i in range(s.shape[0]):
+            sib = [j for j in range(n) if j != i and parent[j] >= 0 and parent[j] == parent[i]]
+            mean = s[sib].sum(0) / max(len(sib), 1) if i < n else torch.zeros_like(s[i])
+            rows.append(torch.cat([s[i], mean], -1))
+        matrix = torch.stack(rows)  # (N, F, 2S)
+        ref_el = torch.tanh(model.shallow_element_fc(matrix.sum(1))).squeeze(-1)
+        ref_f = torch.tanh(model.shallow_field_fc(matrix.sum(0))).squeeze(-1)
+    assert torch.allclose(q_el[0], ref_el * model.shallow_element_scale, atol=1e-5)
+    assert torch.allclose(q_f[0], ref_f * model.shallow_field_scale, atol=1e-5)
