@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import logging
 import sys
@@ -37,9 +38,9 @@ def make_policy(spec: str):  # noqa: ANN201 - a rollout.Policy
 
 def cmd_tasks(args: argparse.Namespace) -> int:
     """List the tasks."""
-    from browser_env import bundled_tasks
+    from browser_env.tasks import all_tasks
 
-    tasks = [t.to_dict() for t in bundled_tasks().values()]
+    tasks = [t.to_dict() for t in all_tasks().values()]
     if args.json:
         print(json.dumps(tasks, indent=2))
         return 0
@@ -169,8 +170,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _add_optional(sub, module: str, name: str, add: str, run: str, help_text: str) -> None:  # noqa: ANN001
     try:
-        mod = __import__(module, fromlist=[add, run])
-    except ImportError as exc:
+        mod = importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if exc.name != module:  # a real error inside the module: let it show
+            raise
         logger.debug("%s unavailable: %s", name, exc)
         return
     p = sub.add_parser(name, help=help_text)
