@@ -15,8 +15,11 @@ __all__ = ["ActionKind", "WebAction", "TaskSpec", "UnknownTaskError", "bundled_t
 
 
 def env_id(task: str) -> str:
-    """The gymnasium id of a task."""
-    return f"qweb/{task}-v0"
+    """The gymnasium id of a task: ``qweb/<task>-v0``, ``qweb/miniwob.<name>-v0`` for ``miniwob:<name>``.
+
+    ``gymnasium.make`` reads a ``:`` in an id as ``module:id``, so the source prefix takes a dot.
+    """
+    return f"qweb/{task.replace(':', '.', 1)}-v0"
 
 
 def _register_all() -> None:
@@ -31,11 +34,25 @@ def _register_all() -> None:
             )
 
 
+def _register_official() -> None:
+    # Optional source: ids qweb/miniwob.<name>-v0 when the `miniwob` package is importable
+    # (importing it costs a few ms and registers only its own gymnasium ids).
+    try:
+        from browser_env.official import PREFIX, official_names
+
+        names = official_names()
+    except ImportError:
+        return
+    for name in names:
+        if env_id(PREFIX + name) not in registry:
+            register(id=env_id(PREFIX + name), entry_point="browser_env.env:WebEnv", kwargs={"task": PREFIX + name})
+
+
 def make_env(task: str, **kwargs):  # noqa: ANN201 - returns a gymnasium.Env
     """Create the environment of a task, with a clear error for unknown ids.
 
     Args:
-        task: the task id, e.g. ``click-button``.
+        task: the task id, e.g. ``click-button`` or ``miniwob:click-button``.
         **kwargs: passed to ``WebEnv`` (element_cap, dense_reward, gamma, render_mode, ...).
     """
     import gymnasium
@@ -45,3 +62,4 @@ def make_env(task: str, **kwargs):  # noqa: ANN201 - returns a gymnasium.Env
 
 
 _register_all()
+_register_official()

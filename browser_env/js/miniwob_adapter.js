@@ -39,6 +39,43 @@
     else Math.random = mulberry32(seed);
   }
 
+  // ------------------------------------------------------- page faults --
+  // A page's own handler that throws (text-editor's submit check reads an attribute
+  // plain text lacks) would lose its reward; it ends the episode as a failure instead,
+  // with the message in status().error, as a crashed reward function should.
+  let fault = null;
+
+  function pageFault(e) {
+    const msg = e && e.message ? e.message : String(e);
+    if (fault === null) fault = msg;
+    console.error('qweb: page handler threw: ' + msg);
+    const c = window.core;
+    if (c && c.EP_TIMER != null && typeof c.endEpisode === 'function') c.endEpisode(-1, false, 'page error: ' + msg);
+  }
+
+  function guarded(fn) {
+    return function () {
+      try { return fn.apply(this, arguments); } catch (e) { pageFault(e); return undefined; }
+    };
+  }
+
+  const wrappedListener = new WeakMap();
+  const realAdd = EventTarget.prototype.addEventListener;
+  const realRemove = EventTarget.prototype.removeEventListener;
+  function wrapListener(l) {
+    if (typeof l !== 'function' && !(l && typeof l.handleEvent === 'function')) return l;
+    let w = wrappedListener.get(l);
+    if (!w) {
+      w = typeof l === 'function' ? guarded(l) : guarded(function (ev) { return l.handleEvent(ev); });
+      wrappedListener.set(l, w);
+    }
+    return w;
+  }
+  EventTarget.prototype.addEventListener = function (type, l, o) { return realAdd.call(this, type, wrapListener(l), o); };
+  EventTarget.prototype.removeEventListener = function (type, l, o) {
+    return realRemove.call(this, type, (l && wrappedListener.get(l)) || l, o);
+  };
+
   // -------------------------------------------------------- virtual clock --
   const RealDate = Date;
   const EPOCH_MS = RealDate.UTC(2026, 0, 15, 12, 0, 0);
@@ -89,8 +126,10 @@
       if (due === null) break;
       clock.now = Math.max(clock.now, due.at);
       if (due.every) due.at += due.every; else clearTimer(due.id);
-      if (typeof due.fn === 'function') due.fn(...due.args);
-      else if (typeof due.fn === 'string') (0, eval)(due.fn); // setTimeout('code', ms), as browsers allow
+      try {
+        if (typeof due.fn === 'function') due.fn(...due.args);
+        else if (typeof due.fn === 'string') (0, eval)(due.fn); // setTimeout('code', ms), as browsers allow
+      } catch (e) { pageFault(e); } // a throwing timer does not stop the others, as in a browser
     }
     clock.now = end;
   }
@@ -98,21 +137,103 @@
   // Load-time one-shot timers (jQuery's ready handlers, deferred setup) run
   // before the first episode; cap how far ahead they may lie.
   const LOAD_FLUSH_MS = 2000;
+  // Work the last episode left pending (animations, delayed reveals, its
+  // own intervals) runs out for at most this long before the next one starts.
+  const SETTLE_MS = 3000;
   let loaded = false;
 
-  function flushLoadTimers() {
-    for (let guard = 0; guard < 100; guard++) {
-      const oneShots = clock.timers.filter(function (t) { return !t.every && !t.dormant && t.at <= LOAD_FLUSH_MS; });
-      if (!oneShots.length) break;
-      advanceClock(Math.max(0, Math.max.apply(null, oneShots.map(function (t) { return t.at; })) - clock.now));
+  /** Advance while a timer of the given kind is due within `horizon` ms of now. */
+  function drain(pending, horizon) {
+    const limit = clock.now + horizon;
+    for (let guard = 0; guard < 2000; guard++) {
+      let at = Infinity;
+      for (const t of clock.timers) if (!t.dormant && pending(t) && t.at < at) at = t.at;
+      if (at > limit) break;
+      advanceClock(Math.max(0, at - clock.now));
     }
   }
 
-  /** Every episode starts at virtual time 0 with only the page's load-time intervals, in phase. */
+  /**
+   * Every episode starts at virtual time 0, quiescent: pending one-shot work runs out
+   * first (stopping it behind a library's back would leave jQuery or d3 believing an
+   * animation frame is still queued), and intervals restart in phase.
+   */
   function rewindClock() {
-    clock.timers = clock.timers.filter(function (t) { return t.epoch === 0 && t.every; });
-    for (const t of clock.timers) t.at = t.every;
+    if (!loaded) drain(function (t) { return !t.every; }, LOAD_FLUSH_MS);
+    else drain(function (t) { return !t.every || t.epoch > 0; }, SETTLE_MS);
+    loaded = true;
+    for (const t of clock.timers) t.at = t.every ? t.every : Math.max(0, t.at - clock.now);
     clock.now = 0;
+  }
+
+  // ------------------------------------------------------- page state --
+  // What a reload would restore but core.startEpisodeReal() does not: pages that
+  // keep static controls across episodes keep typed text, ticks and scroll.
+  const initialValue = new WeakMap();
+  const preloaded = [];
+  const IMAGE_URL = /url\(\s*["']?([^"')]+\.(?:png|jpe?g|gif|svg|webp))["']?\s*\)/gi;
+
+  document.addEventListener('DOMContentLoaded', function () {
+    for (const el of document.querySelectorAll('input, textarea')) initialValue.set(el, el.getAttribute('value'));
+    // Images named only in CSS (`content: url(...)` icons) load when first shown, so the
+    // first episode would lay them out at width 0; fetching them now, before the load
+    // event, makes every episode see them loaded.
+    for (const sheet of document.styleSheets) {
+      let rules = [];
+      try { rules = sheet.cssRules || []; } catch (e) { continue; }
+      for (const rule of rules) {
+        for (const m of rule.cssText.matchAll(IMAGE_URL)) {
+          const img = new Image();
+          img.src = new URL(m[1], sheet.href || location.href).href;
+          preloaded.push(img);
+        }
+      }
+    }
+  });
+
+  function changed(el) {
+    if (el.tagName === 'SELECT') return Array.from(el.options).some(function (o) { return o.selected !== o.defaultSelected; });
+    if (el.type === 'checkbox' || el.type === 'radio') return el.checked !== el.defaultChecked;
+    return el.value !== el.defaultValue;
+  }
+
+  /**
+   * The form reset algorithm, the only way to make a control "clean" again: a control
+   * whose value was set keeps ignoring later `value` attribute or text changes.
+   */
+  function resetControls(els) {
+    const forms = new Set();
+    const tmp = document.createElement('form');
+    for (const el of els) {
+      if (el.form) { forms.add(el.form); continue; }
+      const parent = el.parentNode;
+      const next = el.nextSibling;
+      tmp.appendChild(el);
+      tmp.reset();
+      parent.insertBefore(el, next);
+    }
+    for (const f of forms) f.reset();
+  }
+
+  function restorePageState() {
+    const dirty = [];
+    for (const el of document.querySelectorAll('input, textarea, select')) {
+      if (initialValue.has(el)) {
+        // Our driver may have typed into a checkbox, which writes its value attribute.
+        const v = initialValue.get(el);
+        if (el.getAttribute('value') !== v) { if (v === null) el.removeAttribute('value'); else el.setAttribute('value', v); }
+      }
+      if (changed(el) && el.parentNode) dirty.push(el);
+    }
+    resetControls(dirty);
+    for (const el of document.querySelectorAll('*')) {
+      if (el.scrollTop) el.scrollTop = 0;
+      if (el.scrollLeft) el.scrollLeft = 0;
+    }
+    window.scrollTo(0, 0);
+    if (document.activeElement && document.activeElement.blur) document.activeElement.blur();
+    const sel = window.getSelection && window.getSelection();
+    if (sel) sel.removeAllRanges();
   }
 
   // ------------------------------------------------------------ episode --
@@ -142,11 +263,11 @@
       options = options || {};
       if (Array.isArray(options.goal_subset)) throw new Error('official MiniWoB++ tasks have no goal items (goal_subset)');
       const c = core();
-      if (!loaded) { flushLoadTimers(); loaded = true; }
-      clock.epoch += 1;
       rewindClock();
+      clock.epoch += 1;
       if (c.cover_div == null) c.startEpisode(); // the page's onload normally does this
-      if (document.activeElement && document.activeElement.blur) document.activeElement.blur();
+      restorePageState();
+      fault = null;
       ep.seed = seed >>> 0;
       seedRandom(ep.seed);
       if (typeof c.setDataMode === 'function') c.setDataMode(String(options.data_mode || 'train'));
@@ -168,7 +289,7 @@
       const raw = rawReward();
       return {
         done: done, success: done && raw >= 1 - 1e-9, potential: 0, satisfied: [], time_ms: clock.now,
-        error: null, raw_reward: raw, reason: window.WOB_REWARD_REASON == null ? null : String(window.WOB_REWARD_REASON),
+        error: fault, raw_reward: raw, reason: window.WOB_REWARD_REASON == null ? null : String(window.WOB_REWARD_REASON),
       };
     },
 

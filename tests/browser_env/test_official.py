@@ -1,0 +1,134 @@
+"""The official MiniWoB++ tasks of the optional ``miniwob`` package, through our environment."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium
+import pytest
+
+miniwob = pytest.importorskip("miniwob")
+
+import browser_env  # noqa: E402 - after the skip
+from browser_env import official  # noqa: E402
+from browser_env.tasks import UnknownTaskError, all_tasks, get_task  # noqa: E402
+from trainers.rollout import RandomPolicy  # noqa: E402
+
+TASKS = sorted(official.official_tasks())
+REPO = Path(__file__).resolve().parents[2]
+STEP_CAP = 8  # one short episode per task keeps ~130 tasks near a minute
+
+
+def test_every_registered_task_is_offered():
+    registered = {k[len("miniwob/") : -len("-v1")] for k in gymnasium.registry if k.startswith("miniwob/")}
+    assert {t.removeprefix("miniwob:") for t in TASKS} == registered
+    assert len(TASKS) >= 100
+    assert set(TASKS) <= set(all_tasks())
+
+
+def test_pages_come_from_the_installed_package():
+    root = Path(miniwob.__file__).parent / "html"
+    for name in TASKS:
+        spec = get_task(name)
+        assert spec.root == root and (root / spec.page).is_file(), name
+        assert spec.source == "miniwob" and spec.mount == "/official"
+        assert spec.max_fields >= 1 and spec.max_steps >= 10
+        assert spec.deterministic or spec.note, f"{name} is marked nondeterministic without a reason"
+
+
+def test_no_official_page_is_copied_into_the_repository():
+    skip = {".venv", ".git", "node_modules"}
+    for path in REPO.rglob("*"):
+        if path.suffix in (".js", ".html") and not skip & set(path.relative_to(REPO).parts):
+            assert "core.startEpisodeReal = function" not in path.read_text(errors="ignore"), path
+
+
+def test_gymnasium_ids_and_unknown_names():
+    assert browser_env.env_id("miniwob:click-test") == "qweb/miniwob.click-test-v0"
+    assert "qweb/miniwob.flight.AA-v0" in gymnasium.registry
+    with pytest.raises(UnknownTaskError) as err:
+        get_task("miniwob:no-such-task")
+    assert "click-test" in str(err.value)
+
+
+def test_fields_come_from_the_package_extractor():
+    fields = get_task("miniwob:click-checkboxes").fields_from_utterance("Select ab, cd and click Submit.")
+    assert fields == [("target 0", "ab"), ("target 1", "cd"), ("button", "submit")]
+    assert get_task("miniwob:enter-text").fields_from_utterance("no match") == []
+
+
+@pytest.fixture(scope="module")
+def browser():
+    # One bundled env holds the shared Chromium open, so each task's env does not relaunch it.
+    keep = browser_env.make_env("click-test")
+    keep.reset(seed=0)
+    yield
+    keep.close()
+
+
+def _element(obs, tag, text=None):
+    for i, e in enumerate(obs["elements"]):
+        if e["tag"] == tag and (text is None or e["text"].lower() == text.lower()):
+            return i
+    raise AssertionError(f"no <{tag}> {text or ''} in {[(e['tag'], e['text']) for e in obs['elements']]}")
+
+
+@pytest.mark.browser
+@pytest.mark.slow
+@pytest.mark.parametrize("task", TASKS)
+def test_random_episode_starts_steps_and_ends(task, browser):
+    spec = get_task(task)
+    env = browser_env.make_env(task, max_steps=min(STEP_CAP, spec.max_steps))
+    try:
+        obs, info = env.reset(seed=5)
+        start = _view(obs)
+        assert obs["utterance"], "no utterance"
+        assert len(obs["fields"]) <= spec.max_fields
+        policy = RandomPolicy()
+        policy.begin(5)
+        terminated = truncated = False
+        steps = 0
+        while not (terminated or truncated):
+            obs, reward, terminated, truncated, info = env.step(policy.act(env, obs, info))
+            steps += 1
+            assert steps <= STEP_CAP
+        assert reward in (-1.0, 1.0)
+        assert info["success"] == (reward == 1.0)
+        again, _ = env.reset(seed=5)  # same page, after an episode: what leaks shows here
+        if spec.deterministic:
+            assert _view(again) == start, "seed 5 gave a different first observation the second time"
+    finally:
+        env.close()
+
+
+def _view(obs):
+    return obs["utterance"], obs["fields"], tuple((e["tag"], e["text"], e["value"], e["checked"]) for e in obs["elements"])
+
+
+@pytest.mark.browser
+def test_success_is_the_raw_reward_and_the_page_timer_never_expires(browser):
+    # click-test's page gives up after 10 s; 150 steps of 100 ms is 15 s of page time.
+    env = browser_env.make_env("miniwob:click-test", max_steps=200)
+    try:
+        obs, _ = env.reset(seed=0)
+        for _ in range(150):
+            obs, reward, terminated, truncated, info = env.step({"element": 0, "kind": 1, "field": 0})
+            assert not (terminated or truncated)
+        obs, reward, terminated, truncated, info = env.step({"element": _element(obs, "button"), "kind": 0, "field": 0})
+        assert (reward, terminated, info["success"]) == (1.0, True, True)
+    finally:
+        env.close()
+
+
+@pytest.mark.browser
+def test_a_wrong_answer_fails(browser):
+    env = browser_env.make_env("miniwob:click-button")
+    try:
+        obs, _ = env.reset(seed=3)
+        target = dict((f["key"], f["value"]) for f in obs["fields"])["target"]
+        wrong = [i for i, e in enumerate(obs["elements"]) if e["tag"] == "button" and e["text"] != target]
+        assert wrong, "seed 3 shows one button only"
+        obs, reward, terminated, _, info = env.step({"element": wrong[0], "kind": 0, "field": 0})
+        assert (reward, terminated, info["success"]) == (-1.0, True, False)
+    finally:
+        env.close()
