@@ -107,26 +107,10 @@ def cmd_show(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    """The README's main job: train on a bundled task when the trainer exists, else baselines."""
-    try:
-        from trainers.train_cli import run_demo
-    except ImportError:
-        run_demo = None
-    if run_demo is not None:
-        return run_demo(args)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    from trainers.rollout import OraclePolicy, RandomPolicy, run_episodes
+    """The README's main job: train on a bundled task, evaluate, record an episode."""
+    from trainers.demo import run_demo
 
-    env = _make_env(args.task)
-    try:
-        for policy in (OraclePolicy(), RandomPolicy()):
-            r = run_episodes(env, policy, args.episodes, args.seed)
-            (out / f"eval-{policy.name}.json").write_text(json.dumps(r, indent=1))
-            print(f"{args.task}: {policy.name} success {r['success_rate']:.3f} over {r['episodes']} episodes")
-    finally:
-        env.close()
-    return cmd_show(argparse.Namespace(task=args.task, seed=args.seed, screenshot=str(out / "episode.png"), oracle_steps=1))
+    return run_demo(args)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -155,11 +139,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--oracle-steps", type=int, default=0, help="let the oracle act this many steps first")
     p.set_defaults(func=cmd_show)
 
-    p = sub.add_parser("demo", help="the quick-start main job")
-    p.add_argument("--task", default="click-button")
+    p = sub.add_parser("demo", help="the quick-start main job: train, evaluate, record")
+    p.add_argument("--task", default="login-user")
+    p.add_argument("--steps", type=int, default=4000, help="training env steps")
     p.add_argument("--out", default="runs/demo")
-    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--episodes", type=int, default=100, help="held-out evaluation episodes")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("train_args", nargs=argparse.REMAINDER, help="more `qweb train` options after --")
     p.set_defaults(func=cmd_demo)
 
     _add_optional(sub, "trainers.train_cli", "train", "add_train_arguments", "run_train", "train a QWeb agent")

@@ -1,0 +1,50 @@
+"""``qweb demo``: the README's main job on bundled defaults.
+
+Trains QWeb on a bundled task, evaluates the checkpoint greedily on held-out seeds,
+and records one episode (screenshots, trace, HTML report). CLI code: it prints.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+# Held-out evaluation seeds start here; training episodes use seeds below it.
+EVAL_SEED = 10_000_000
+
+
+def run_demo(args: argparse.Namespace) -> int:
+    """Train, evaluate and record; returns the exit status."""
+    from browser_env import make_env
+    from trainers.cli import build_parser
+    from trainers.evaluate import make_checkpoint_policy
+    from trainers.record import record
+    from trainers.rollout import run_episodes
+    from trainers.train_cli import run_train
+
+    out = Path(args.out)
+    train_dir = out / "train"
+    train_argv = ["train", "--task", args.task, "--steps", str(args.steps), "--out", str(train_dir), "--seed", str(args.seed)]
+    if (train_dir / "checkpoint.pt").exists():
+        train_argv.append("--resume")
+    extra = list(args.train_args or [])
+    if extra[:1] == ["--"]:
+        extra = extra[1:]
+    train_args = build_parser().parse_args(train_argv + extra)
+    run_train(train_args)
+    policy = make_checkpoint_policy(train_dir / "checkpoint.pt")
+    env = make_env(args.task)
+    try:
+        result = run_episodes(env, policy, args.episodes, EVAL_SEED)
+        result["policy"] = str(train_dir / "checkpoint.pt")
+        (out / "eval.json").write_text(json.dumps(result, indent=1))
+        record(env, policy, 1, out / "record", seed=EVAL_SEED)
+    finally:
+        env.close()
+    print(
+        f"{args.task}: greedy success {result['success_rate']:.3f} over {result['episodes']} held-out episodes "
+        f"(seeds {EVAL_SEED}..); eval {out / 'eval.json'}, curve {train_dir / 'learning_curve.png'}, "
+        f"episode report {out / 'record' / 'index.html'}"
+    )
+    return 0
