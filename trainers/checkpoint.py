@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -100,13 +101,18 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
     if not path.is_file():
         raise CheckpointError(f"no checkpoint at {path}")
     try:
-        payload = torch.load(path, map_location="cpu", weights_only=True)
+        with warnings.catch_warnings():
+            # A plain pickle makes torch warn about its protocol before refusing it.
+            warnings.simplefilter("ignore")
+            payload = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # noqa: BLE001 - zip, EOF, unpickling errors all mean "refuse"
         msg = str(exc)
-        if "Weights only load failed" in msg or "Unsupported global" in msg:
+        if "Unsupported global" in msg:
             raise CheckpointError(
                 f"{path}: holds objects other than tensors and plain data; refusing to unpickle it"
             ) from exc
+        if "Weights only load failed" in msg:
+            raise CheckpointError(f"{path}: corrupt or not a torch checkpoint; refusing to unpickle it") from exc
         first = msg.strip().splitlines()[0] if msg.strip() else type(exc).__name__
         raise CheckpointError(f"{path}: corrupt or truncated checkpoint ({first})") from exc
     if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
@@ -194,6 +200,8 @@ class LoadedPolicy:
     """Task the policy was trained on."""
     counters: dict[str, int]
     """Progress counters at save time."""
+    greedy: str = "composite"
+    """How the policy was evaluated in training (``DQNConfig.greedy``)."""
 
 
 def load_policy(path: str | os.PathLike) -> LoadedPolicy:
@@ -234,4 +242,5 @@ def load_policy(path: str | os.PathLike) -> LoadedPolicy:
         detail = first[1].strip() if len(first) > 1 else first[0]
         raise CheckpointError(f"{path}: weights do not match the model config ({detail})") from exc
     model.eval()
-    return LoadedPolicy(model=model, vocab=vocab, config=config, task=ckpt.task, counters=ckpt.counters)
+    greedy = str(ckpt.configs.get("dqn", {}).get("greedy", "composite"))
+    return LoadedPolicy(model=model, vocab=vocab, config=config, task=ckpt.task, counters=ckpt.counters, greedy=greedy)

@@ -27,25 +27,25 @@ class DQNConfig:
 
     learning_rate: float = 1e-3
     """Adam step size."""
-    buffer_size: int = 50_000
-    """Replay buffer capacity in transitions."""
+    buffer_size: int = 25_000
+    """Replay buffer capacity in transitions (the paper's 25000)."""
     learning_starts: int = 200
     """Env steps collected before the first gradient step."""
-    batch_size: int = 64
+    batch_size: int = 32
     """Transitions per gradient step."""
-    gamma: float = 0.99
-    """Discount factor of the TD target."""
+    gamma: float = 0.9
+    """Discount factor of the TD target (0.9 widens the gap between the right action and a no-op)."""
     train_freq: int = 1
     """Env steps between two rounds of gradient steps."""
     gradient_steps: int = 1
     """Gradient steps per round."""
-    target_update_interval: int = 100
+    target_update_interval: int = 1
     """Env steps between target network syncs."""
-    tau: float = 1.0
+    tau: float = 0.01
     """Polyak coefficient of the target sync (1.0 = hard copy)."""
     max_grad_norm: float = 10.0
     """Gradient clipping threshold (global L2 norm)."""
-    exploration: Literal["softmax", "epsilon"] = "softmax"
+    exploration: Literal["epsilon", "softmax"] = "epsilon"
     """Behaviour policy: sample from the Q distribution (Algorithm 2) or epsilon-greedy."""
     exploration_initial_eps: float = 1.0
     """Epsilon at step 0 (epsilon mode)."""
@@ -55,6 +55,8 @@ class DQNConfig:
     """Share of the run over which epsilon decays linearly."""
     temperature: float = 1.0
     """Softmax temperature of the behaviour policy (softmax mode)."""
+    greedy: Literal["composite", "hierarchical"] = "composite"
+    """Greedy action: argmax of the composite Q (what the max target assumes) or level by level (paper section 3)."""
     double_q: bool = True
     """Pick next actions with the online net, value them with the target net."""
     eval_interval: int = 1000
@@ -77,8 +79,8 @@ class RewardConfig:
 
     augment: bool = field(default=False, metadata={"flag": "--augment-reward"})
     """Add gamma * (potential' - potential) to every step's reward."""
-    gamma: float = 0.99
-    """Scale of the potential difference (the paper uses the discount)."""
+    gamma: float = 0.9
+    """Scale of the potential difference; keep it equal to the DQN gamma (Ng et al. 1999)."""
 
 
 @dataclass(frozen=True)

@@ -36,6 +36,7 @@ import torch.nn.functional as F
 from tqdm import tqdm
 
 from agent import (
+    QOutput,
     QWeb,
     QWebConfig,
     Vocabulary,
@@ -50,7 +51,7 @@ from browser_env import env_id
 from browser_env.rewards import potential_reward
 from trainers.checkpoint import Checkpoint, CheckpointError, check_compatible, load_checkpoint, save_checkpoint
 from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
-from trainers.evaluate import GreedyPolicy
+from trainers.evaluate import GreedyPolicy, greedy_actions
 from trainers.metrics import EpisodeWindow, MetricsWriter, Timers
 from trainers.plot import plot_learning_curve
 from trainers.replay import ReplayBuffer, ReplayFormatError
@@ -106,6 +107,22 @@ def td_update(
     torch.nn.utils.clip_grad_norm_(model.parameters(), config.max_grad_norm)
     optimizer.step()
     return {"losses/td_loss": loss.item(), "losses/q_values": q_taken.mean().item()}
+
+
+def behaviour_action(q: QOutput, config: DQNConfig, eps: float, gen: torch.Generator) -> torch.Tensor:
+    """The exploring action (3,) for a batch-of-one ``QOutput``.
+
+    "softmax" samples each level from softmax(Q / temperature) as Algorithm 2 does;
+    "epsilon" takes a uniformly random allowed action with probability eps, else the
+    greedy one (``DQNConfig.greedy``).
+    """
+    if config.exploration == "softmax":
+        return select_actions(q, "softmax", temperature=config.temperature, generator=gen)[0]
+    if config.greedy == "hierarchical":
+        return select_actions(q, "epsilon", epsilon=eps, generator=gen)[0]
+    if torch.rand((), generator=gen).item() < eps:
+        return select_actions(q, "epsilon", epsilon=1.0, generator=gen)[0]
+    return greedy_actions(q, "composite")[0]
 
 
 @torch.no_grad()
@@ -259,10 +276,10 @@ class Trainer:
 
     def evaluate(self, env: gymnasium.Env) -> dict[str, Any]:
         """Greedy evaluation on the held-out seeds; logs ``eval/*``."""
-        policy = GreedyPolicy(self.model, self.vocab, self.model_config)
+        policy = GreedyPolicy(self.model, self.vocab, self.model_config, greedy=self.dqn.greedy)
         with self.timers.time("eval"):
             result = run_episodes(env, policy, self.dqn.eval_episodes, EVAL_SEED_BASE)
-        self.last_eval = {k: v for k, v in result.items() if k != "per_episode"}
+        self.last_eval = {k: v for k, v in result.items() if k != "per_episode"} | {"global_step": self.global_step}
         self.metrics.write(
             self.global_step,
             {
@@ -296,9 +313,7 @@ class Trainer:
                 # 1. collect: one step of the behaviour policy (Algorithm 2: sample Cat(o)).
                 eps = exploration_eps(dqn, self.total_steps, self.global_step)
                 with self.timers.time("act"), torch.no_grad():
-                    q = self.model(collate([enc]))
-                    row = select_actions(q, dqn.exploration, epsilon=eps, temperature=dqn.temperature,
-                                         generator=self.gen)[0]
+                    row = behaviour_action(self.model(collate([enc])), dqn, eps, self.gen)
                 action = {"element": int(row[0]), "kind": int(row[1]), "field": int(row[2])}
                 with self.timers.time("env"):
                     next_obs, reward, terminated, truncated, info = env.step(action)
@@ -354,7 +369,8 @@ class Trainer:
                 obs, info, level = self.start_episode(env)
                 enc, potential = self.encode(obs), float(info["potential"])
                 ep_reward, ep_len = 0.0, 0
-            self.evaluate(env)
+            if self.last_eval.get("global_step") != self.global_step:  # not just evaluated at an episode end
+                self.evaluate(env)
             with self.timers.time("checkpoint"):
                 self.save()
         finally:

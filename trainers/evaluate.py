@@ -8,11 +8,26 @@ from typing import Any
 
 import torch
 
-from agent import QOutput, collate, encode_observation, select_actions
+from agent import QOutput, best_composite_actions, collate, encode_observation, select_actions
 from trainers.checkpoint import load_policy
 from trainers.rollout import run_episodes
 
 logger = logging.getLogger(__name__)
+
+
+def greedy_actions(q: QOutput, greedy: str = "composite") -> torch.Tensor:
+    """Greedy (B, 3) action rows.
+
+    "composite" maximises equation 1 over every allowed (element, kind, field), the action
+    the TD target's max assumes. "hierarchical" picks the element by Q(s, a_D) alone, then
+    the kind, then the field, as the paper executes its policy (section 3). The two differ
+    whenever the element head alone ranks elements differently from their best composite
+    value; on the fake form task a trained net collapsed to 0 success hierarchically while
+    its composite argmax solved every episode.
+    """
+    if greedy == "composite":
+        return best_composite_actions(q)
+    return select_actions(q, "greedy")
 
 
 class GreedyPolicy:
@@ -25,17 +40,29 @@ class GreedyPolicy:
         vocab: its ``agent.Vocabulary``.
         config: its ``agent.QWebConfig``.
         name: how evaluation results name the policy.
+        task: the task it was trained on, if known.
+        greedy: "composite" (argmax of equation 1 over all allowed actions) or
+            "hierarchical" (element, then kind, then field; paper section 3).
     """
 
     def __init__(
-        self, model: torch.nn.Module, vocab: Any, config: Any, name: str = "qweb", task: str | None = None
+        self,
+        model: torch.nn.Module,
+        vocab: Any,
+        config: Any,
+        name: str = "qweb",
+        task: str | None = None,
+        greedy: str = "composite",
     ) -> None:
         """Wrap the network."""
+        if greedy not in ("composite", "hierarchical"):
+            raise ValueError(f"greedy must be composite or hierarchical, not {greedy!r}")
         self.model = model
         self.vocab = vocab
         self.config = config
         self.name = name
         self.task = task
+        self.greedy = greedy
 
     @torch.no_grad()
     def q_values(self, obs: dict) -> QOutput:
@@ -52,10 +79,9 @@ class GreedyPolicy:
         """The greedy env action for an observation."""
         return self.action_from_q(self.q_values(obs))
 
-    @staticmethod
-    def action_from_q(q: QOutput) -> dict:
+    def action_from_q(self, q: QOutput) -> dict:
         """The greedy env action of a batch-of-one ``QOutput``."""
-        e, k, f = select_actions(q, "greedy")[0].tolist()
+        e, k, f = greedy_actions(q, self.greedy)[0].tolist()
         return {"element": int(e), "kind": int(k), "field": int(f)}
 
     def act(self, env: Any, obs: dict, info: dict | None = None) -> dict:
@@ -70,7 +96,8 @@ def make_checkpoint_policy(path: str | os.PathLike) -> GreedyPolicy:
         trainers.checkpoint.CheckpointError: when the checkpoint cannot be used.
     """
     loaded = load_policy(path)
-    return GreedyPolicy(loaded.model, loaded.vocab, loaded.config, name=str(path), task=loaded.task)
+    return GreedyPolicy(loaded.model, loaded.vocab, loaded.config, name=str(path), task=loaded.task,
+                        greedy=loaded.greedy)
 
 
 def evaluate_checkpoint(env: Any, path: str | os.PathLike, episodes: int, seed: int) -> dict:

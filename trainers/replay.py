@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -293,7 +294,9 @@ class ReplayBuffer:
             ReplayFormatError: when the file cannot be read safely or does not match.
         """
         try:
-            state = torch.load(path, map_location="cpu", weights_only=True)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # torch warns about plain pickles before refusing them
+                state = torch.load(path, map_location="cpu", weights_only=True)
         except Exception as exc:  # noqa: BLE001 - torch raises many types for bad files
             raise ReplayFormatError(f"cannot read replay file {path}: {str(exc).splitlines()[0]}") from exc
         self.load_state_dict(state, obs_cls)

@@ -1,0 +1,130 @@
+"""Checkpoints: round trip, and every way a file is refused."""
+
+from __future__ import annotations
+
+import dataclasses
+import pickle
+
+import pytest
+import torch
+
+from agent import QWeb, QWebConfig, Vocabulary, collate, encode_observation
+from trainers.checkpoint import (
+    Checkpoint,
+    CheckpointError,
+    check_compatible,
+    load_checkpoint,
+    load_policy,
+    save_checkpoint,
+)
+from trainers.config import DQNConfig
+from trainers.evaluate import make_checkpoint_policy
+
+CFG = QWebConfig(vocab_size=200, embedding_dim=8, hidden_dim=16)
+
+
+def make(tmp_path, fake_obs, cfg=CFG, saved_model_config=None):
+    torch.manual_seed(0)
+    vocab = Vocabulary(cfg.vocab_size)
+    batch = collate([encode_observation(fake_obs(s), vocab, cfg) for s in range(4)])
+    model = QWeb(cfg)
+    opt = torch.optim.Adam(model.parameters())
+    ckpt = Checkpoint(
+        task="fake-form", model=model.state_dict(), target=model.state_dict(), optimizer=opt.state_dict(),
+        vocab=vocab.to_dict(), counters={"global_step": 5, "episodes": 2},
+        configs={"model": dataclasses.asdict(saved_model_config or cfg), "dqn": dataclasses.asdict(DQNConfig())},
+    )
+    path = tmp_path / "checkpoint.pt"
+    save_checkpoint(path, ckpt)
+    return path, model, batch
+
+
+def test_round_trip_gives_identical_q_values(tmp_path, fake_obs):
+    path, model, batch = make(tmp_path, fake_obs)
+    model.eval()
+    loaded = load_policy(path)
+    with torch.no_grad():
+        a, b = model(batch), loaded.model(batch)
+    for name in ("q_element", "q_kind", "q_field"):
+        assert torch.equal(getattr(a, name), getattr(b, name))
+    assert loaded.task == "fake-form" and loaded.counters == {"global_step": 5, "episodes": 2}
+    assert loaded.config == CFG
+    assert not (tmp_path / "checkpoint.pt.tmp").exists()  # written atomically
+
+
+def test_checkpoint_policy_acts(tmp_path, fake_obs):
+    path, _, _ = make(tmp_path, fake_obs)
+    policy = make_checkpoint_policy(path)
+    obs = fake_obs(1)
+    action = policy.act(None, obs, {})
+    assert set(action) == {"element", "kind", "field"} and 0 <= action["element"] < len(obs["elements"])
+    assert action == policy.act(None, obs, {})  # greedy: deterministic
+
+
+@pytest.mark.parametrize("cut", [0.5, 0.9, 0.1])
+def test_truncated_file_is_refused(tmp_path, fake_obs, cut):
+    path, _, _ = make(tmp_path, fake_obs)
+    data = path.read_bytes()
+    path.write_bytes(data[: int(len(data) * cut)])
+    with pytest.raises(CheckpointError, match="corrupt or truncated"):
+        load_checkpoint(path)
+
+
+def test_garbage_and_missing_files_are_refused(tmp_path):
+    (tmp_path / "junk.pt").write_bytes(b"not a checkpoint at all" * 10)
+    with pytest.raises(CheckpointError, match="corrupt"):
+        load_checkpoint(tmp_path / "junk.pt")
+    with pytest.raises(CheckpointError, match="no checkpoint"):
+        load_checkpoint(tmp_path / "absent.pt")
+    torch.save({"format": "qweb-checkpoint", "version": 999}, tmp_path / "future.pt")
+    with pytest.raises(CheckpointError, match="version 999"):
+        load_checkpoint(tmp_path / "future.pt")
+    torch.save({"weights": torch.zeros(2)}, tmp_path / "other.pt")
+    with pytest.raises(CheckpointError, match="not a qweb checkpoint"):
+        load_checkpoint(tmp_path / "other.pt")
+
+
+UNPICKLED = []
+
+
+def _side_effect() -> dict:
+    UNPICKLED.append(True)
+    return {"format": "qweb-checkpoint"}
+
+
+class Payload:
+    def __reduce__(self):
+        return (_side_effect, ())
+
+
+@pytest.mark.parametrize("writer", ["torch", "pickle"])
+def test_arbitrary_objects_are_never_unpickled(tmp_path, writer):
+    path = tmp_path / "evil.pt"
+    if writer == "torch":
+        torch.save({"format": "qweb-checkpoint", "model": Payload()}, path)
+    else:
+        path.write_bytes(pickle.dumps(Payload()))
+    with pytest.raises(CheckpointError, match="refusing to unpickle|corrupt"):
+        load_checkpoint(path)
+    assert UNPICKLED == []
+
+
+def test_weights_not_matching_the_config_are_refused(tmp_path, fake_obs):
+    path, _, _ = make(tmp_path, fake_obs, saved_model_config=dataclasses.replace(CFG, hidden_dim=32))
+    with pytest.raises(CheckpointError, match="weights do not match"):
+        load_policy(path)
+
+
+def test_config_task_and_vocabulary_mismatches_are_refused(tmp_path, fake_obs):
+    path, _, _ = make(tmp_path, fake_obs)
+    ckpt = load_checkpoint(path)
+    check_compatible(ckpt, task="fake-form", configs={"dqn": dataclasses.asdict(DQNConfig())}, vocab=ckpt.vocab)
+    with pytest.raises(CheckpointError, match="dqn config mismatch: learning_rate"):
+        check_compatible(ckpt, configs={"dqn": dataclasses.asdict(DQNConfig(learning_rate=0.5))})
+    with pytest.raises(CheckpointError, match="task"):
+        check_compatible(ckpt, task="enter-text")
+    other = Vocabulary(200)
+    other.ids(["zebra"], grow=True)
+    with pytest.raises(CheckpointError, match="vocabulary mismatch"):
+        check_compatible(ckpt, vocab=other.to_dict())
+    assert issubclass(CheckpointError, ValueError)

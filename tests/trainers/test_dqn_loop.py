@@ -1,0 +1,95 @@
+"""The training loop on the browser-free fake task: learning, metrics, resume."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import gymnasium
+import pytest
+import torch
+
+from agent import QWebConfig
+from trainers.checkpoint import CheckpointError, load_checkpoint
+from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
+from trainers.dqn import Trainer
+from trainers.metrics import read_metrics
+from trainers.rollout import RandomPolicy, run_episodes
+from trainers.seeding import EVAL_SEED_BASE
+
+MODEL = QWebConfig(vocab_size=200, embedding_dim=16, hidden_dim=32)
+DQN = DQNConfig(learning_starts=50, eval_interval=100, eval_episodes=10, checkpoint_interval=100, log_interval=20, seed=0)
+
+
+def trainer(out, steps, dqn=DQN, resume=False, curriculum=CurriculumConfig(), reward=RewardConfig()):
+    return Trainer("fake-form", MODEL, dqn, reward, curriculum, total_steps=steps, out_dir=out,
+                   resume=resume, progress=False)
+
+
+@pytest.mark.slow
+def test_learns_far_beyond_random(tmp_path):
+    result = trainer(tmp_path, 800, dqn=DQN).run()
+    env = gymnasium.make("qweb/fake-form-v0")
+    random_rate = run_episodes(env, RandomPolicy(), 50, EVAL_SEED_BASE)["success_rate"]
+    assert random_rate < 0.2
+    assert result.eval["success_rate"] >= random_rate + 0.5  # measured: 1.0 with seeds 0, 1 and 2
+    lines = read_metrics(tmp_path / "metrics.jsonl")
+    keys = set().union(*lines)
+    assert {"rollout/success_rate", "rollout/ep_reward", "losses/td_loss", "time/env_seconds",
+            "time/update_seconds", "time/encode_seconds", "eval/success_rate", "curriculum/p"} <= keys
+    assert (tmp_path / "learning_curve.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_resume_continues_counters_and_matches_an_uninterrupted_run(tmp_path, monkeypatch):
+    snap = tmp_path / "snapshot"
+    real_save = Trainer.save
+
+    def save_and_snapshot(self):
+        real_save(self)
+        if not snap.exists():  # the first periodic checkpoint: keep the folder as it was then
+            shutil.copytree(self.out, snap)
+
+    monkeypatch.setattr(Trainer, "save", save_and_snapshot)
+    full = trainer(tmp_path / "full", 260)
+    full.run()
+    monkeypatch.setattr(Trainer, "save", real_save)
+    first = load_checkpoint(snap / "checkpoint.pt").counters
+    assert 100 <= first["global_step"] < 260 and first["episodes"] > 0
+    resumed = trainer(snap, 260, resume=True)
+    assert (resumed.global_step, resumed.episodes, resumed.updates) == (
+        first["global_step"], first["episodes"], first["updates"])
+    resumed.run()
+    assert (resumed.global_step, resumed.episodes, resumed.updates) == (full.global_step, full.episodes, full.updates)
+    for (name, a), b in zip(full.model.state_dict().items(), resumed.model.state_dict().values()):
+        assert torch.equal(a, b), name  # same RNG states, buffer, optimizer: the same run
+    steps = [line["global_step"] for line in read_metrics(snap / "metrics.jsonl") if "rollout/episodes" in line]
+    assert steps == sorted(set(steps))  # no line logged twice across the resume
+
+
+def test_resume_refuses_changed_configs(tmp_path):
+    trainer(tmp_path, 60).run()
+    with pytest.raises(CheckpointError, match="learning_rate"):
+        trainer(tmp_path, 120, dqn=DQNConfig(**{**DQN.__dict__, "learning_rate": 0.5}), resume=True)
+    with pytest.raises(CheckpointError, match="augment"):
+        trainer(tmp_path, 120, reward=RewardConfig(augment=True), resume=True)
+
+
+def test_resume_refuses_a_replay_from_another_save(tmp_path):
+    trainer(tmp_path, 60).run()
+    old = (tmp_path / "replay.pt").read_bytes()
+    trainer(tmp_path, 90, resume=True).run()
+    (tmp_path / "replay.pt").write_bytes(old)
+    with pytest.raises(CheckpointError, match="does not belong"):
+        trainer(tmp_path, 120, resume=True)
+
+
+@pytest.mark.parametrize("kind", ["warm-start", "goal-sim"])
+def test_curricula_and_augmented_reward_run(tmp_path, kind):
+    cur = CurriculumConfig(kind=kind, decay_steps=80)
+    trainer(tmp_path, 120, curriculum=cur, reward=RewardConfig(augment=True)).run()
+    lines = [line for line in read_metrics(tmp_path / "metrics.jsonl") if "rollout/episodes" in line]
+    key = "curriculum/p" if kind == "warm-start" else "curriculum/k_frac"
+    levels = [line[key] for line in lines]
+    assert levels[0] > 0 and levels[-1] == (0.0 if kind == "warm-start" else 1.0)
+    summary = json.loads(json.dumps(lines[-1]))
+    assert summary["replay/size"] == 120

@@ -1,0 +1,61 @@
+"""Exploration and curriculum schedules, and the seed scheme."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from trainers.config import CurriculumConfig, DQNConfig
+from trainers.schedules import curriculum_options, exploration_eps, goal_subset_size, warm_start_p
+from trainers.seeding import EVAL_SEED_BASE, eval_seed, train_seed
+
+
+def test_warm_start_p_decays_linearly_to_zero():
+    cfg = CurriculumConfig(kind="warm-start", initial_p=0.85, decay_steps=1000)
+    ps = [warm_start_p(cfg, s) for s in range(0, 1500, 50)]
+    assert ps[0] == pytest.approx(0.85)
+    assert warm_start_p(cfg, 500) == pytest.approx(0.425)
+    assert warm_start_p(cfg, 1000) == 0.0 and warm_start_p(cfg, 10_000) == 0.0
+    assert all(a >= b for a, b in zip(ps, ps[1:]))
+
+
+@pytest.mark.parametrize("n_goal", [1, 2, 3, 7])
+def test_goal_subset_grows_from_one_to_all(n_goal):
+    cfg = CurriculumConfig(kind="goal-sim", decay_steps=900)
+    ks = [goal_subset_size(cfg, s, n_goal) for s in range(0, 1200, 10)]
+    assert ks[0] == 1
+    assert goal_subset_size(cfg, 900, n_goal) == n_goal
+    assert all(1 <= k <= n_goal for k in ks)
+    assert all(a <= b for a, b in zip(ks, ks[1:]))
+    if n_goal == 7:
+        assert goal_subset_size(cfg, 450, 7) == 4  # halfway: 1 + 0.5 * 6
+
+
+def test_curriculum_options():
+    rng = np.random.default_rng(0)
+    warm = CurriculumConfig(kind="warm-start", decay_steps=100)
+    assert curriculum_options(warm, 0, 3, rng) == ({"warm_start_p": pytest.approx(0.85)}, pytest.approx(0.85))
+    assert curriculum_options(warm, 100, 3, rng) == ({}, 0.0)  # curriculum over: plain episodes
+    goal = CurriculumConfig(kind="goal-sim", decay_steps=100)
+    subsets = [curriculum_options(goal, 0, 5, rng)[0]["goal_subset"] for _ in range(50)]
+    assert all(len(s) == 1 and 0 <= s[0] < 5 for s in subsets)
+    assert len({s[0] for s in subsets}) == 5  # random items, not always the first
+    opts, level = curriculum_options(goal, 60, 5, rng)
+    assert len(opts["goal_subset"]) == 3 == len(set(opts["goal_subset"])) and level == pytest.approx(0.6)
+    assert curriculum_options(goal, 100, 5, rng) == ({}, 1.0)
+    assert curriculum_options(CurriculumConfig(), 0, 5, rng) == ({}, 0.0)
+
+
+def test_epsilon_follows_exploration_fraction():
+    cfg = DQNConfig(exploration_initial_eps=1.0, exploration_final_eps=0.1, exploration_fraction=0.5)
+    assert exploration_eps(cfg, 1000, 0) == 1.0
+    assert exploration_eps(cfg, 1000, 250) == pytest.approx(0.55)
+    assert exploration_eps(cfg, 1000, 500) == pytest.approx(0.1) == exploration_eps(cfg, 1000, 999)
+
+
+def test_training_and_evaluation_seeds_are_disjoint():
+    largest_train = train_seed(999, 999_999)
+    assert largest_train < EVAL_SEED_BASE == eval_seed(0) < eval_seed(10_000) < 2**31 - 1
+    assert train_seed(1, 0) > train_seed(0, 999_999)  # runs with other seeds share no episode
+    with pytest.raises(ValueError):
+        train_seed(1000, 0)
