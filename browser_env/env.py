@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import io
 import json
 import logging
@@ -260,7 +261,7 @@ class WebEnv(gym.Env):
         self._done = True
         info = {"success": False, "potential": self._potential, "satisfied": [], "invalid_action": None,
                 "elements_dropped": 0, "steps": self._steps, "browser_crashed": str(exc)}
-        return self._obs, task_reward(False, False), False, True, info
+        return copy.deepcopy(self._obs), task_reward(False, False), False, True, info
 
     def _end_navigated(self, where: str) -> tuple[dict, float, bool, bool, dict]:
         # Leaving the task page ends the episode as a failure; next reset reloads.
@@ -269,7 +270,7 @@ class WebEnv(gym.Env):
         self._done = True
         info = {"success": False, "potential": self._potential, "satisfied": [], "invalid_action": None,
                 "elements_dropped": 0, "steps": self._steps, "navigated": where}
-        return self._obs, FAILURE_REWARD, True, False, info
+        return copy.deepcopy(self._obs), FAILURE_REWARD, True, False, info
 
     def _resolve(self, action: dict | WebAction) -> tuple[WebAction | None, str | None]:
         """Map an action to a ref-addressed WebAction, or say why it is invalid."""

@@ -24,5 +24,6 @@ PY=${PYTHON:-python3}
 .venv/bin/python -m pip install -q --upgrade pip
 # The CPU build first, so the torch range in pyproject installs nothing more.
 .venv/bin/python -c "import torch" 2>/dev/null || .venv/bin/python -m pip install -q torch==2.13.0
-.venv/bin/python -m pip install -q -e ".[test]"
+# The miniwob extra brings the official MiniWoB++ pages (pure-Python wheels, ~50 MB).
+.venv/bin/python -m pip install -q -e ".[test,miniwob]"
 echo "setup: done (.venv/bin/qweb)" >&2

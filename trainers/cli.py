@@ -44,10 +44,11 @@ def cmd_tasks(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(tasks, indent=2))
         return 0
-    print(f"{'task':22} {'steps':>5} {'fields':>6} {'instructions':>14}  success")
+    w = max(len(t["name"]) for t in tasks) + 1
+    print(f"{'task':{w}} {'steps':>5} {'fields':>6} {'instructions':>14}  success")
     for t in tasks:
         space = "?" if t["instruction_space"] is None else f"{t['instruction_space']:,}"
-        print(f"{t['name']:22} {t['max_steps']:>5} {t['max_fields']:>6} {space:>14}  {t['success']}")
+        print(f"{t['name']:{w}} {t['max_steps']:>5} {t['max_fields']:>6} {space:>14}  {t['success']}")
     return 0
 
 

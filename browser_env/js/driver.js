@@ -140,7 +140,9 @@
       fire(el, 'input', Event); fire(el, 'change', Event);
       return true;
     }
-    const editable = (tag === 'INPUT' || tag === 'TEXTAREA') && !el.readOnly && !el.disabled;
+    const TEXTUAL = ['text', 'password', 'email', 'search', 'tel', 'url', 'number', 'date', 'time', 'datetime-local', 'month', 'week'];
+    const textual = tag === 'TEXTAREA' || (tag === 'INPUT' && TEXTUAL.indexOf((el.type || 'text').toLowerCase()) >= 0);
+    const editable = textual && !el.readOnly && !el.disabled;
     if (!editable && !el.isContentEditable) return false;
     // Replace the content, one character at a time so key handlers see it.
     if (el.isContentEditable) el.textContent = ''; else el.value = '';
