@@ -21,9 +21,9 @@ MODEL = QWebConfig(vocab_size=200, embedding_dim=16, hidden_dim=32)
 DQN = DQNConfig(learning_starts=50, eval_interval=100, eval_episodes=10, checkpoint_interval=100, log_interval=20, seed=0)
 
 
-def trainer(out, steps, dqn=DQN, resume=False, curriculum=CurriculumConfig(), reward=RewardConfig()):
-    return Trainer("fake-form", MODEL, dqn, reward, curriculum, total_steps=steps, out_dir=out,
-                   resume=resume, progress=False)
+def trainer(out, steps, dqn=DQN, resume=False, curriculum=None, reward=None):
+    return Trainer("fake-form", MODEL, dqn, reward or RewardConfig(), curriculum or CurriculumConfig(),
+                   total_steps=steps, out_dir=out, resume=resume, progress=False)
 
 
 @pytest.mark.slow
@@ -60,7 +60,7 @@ def test_resume_continues_counters_and_matches_an_uninterrupted_run(tmp_path, mo
         first["global_step"], first["episodes"], first["updates"])
     resumed.run()
     assert (resumed.global_step, resumed.episodes, resumed.updates) == (full.global_step, full.episodes, full.updates)
-    for (name, a), b in zip(full.model.state_dict().items(), resumed.model.state_dict().values()):
+    for (name, a), b in zip(full.model.state_dict().items(), resumed.model.state_dict().values(), strict=True):
         assert torch.equal(a, b), name  # same RNG states, buffer, optimizer: the same run
     steps = [line["global_step"] for line in read_metrics(snap / "metrics.jsonl") if "rollout/episodes" in line]
     assert steps == sorted(set(steps))  # no line logged twice across the resume

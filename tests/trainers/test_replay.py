@@ -47,7 +47,7 @@ def test_save_restore_round_trip(tmp_path, fake_obs, n):
         assert_same_obs(back.next_obs[i], rb.next_obs[i])
     a, b = rb.sample(16), back.sample(16)
     assert torch.equal(a.actions, b.actions) and torch.equal(a.rewards, b.rewards) and torch.equal(a.dones, b.dones)
-    for x, y in zip(a.obs, b.obs):
+    for x, y in zip(a.obs, b.obs, strict=True):
         assert_same_obs(x, y)
 
 

@@ -16,7 +16,7 @@ def test_warm_start_p_decays_linearly_to_zero():
     assert ps[0] == pytest.approx(0.85)
     assert warm_start_p(cfg, 500) == pytest.approx(0.425)
     assert warm_start_p(cfg, 1000) == 0.0 and warm_start_p(cfg, 10_000) == 0.0
-    assert all(a >= b for a, b in zip(ps, ps[1:]))
+    assert all(a >= b for a, b in zip(ps, ps[1:], strict=False))
 
 
 @pytest.mark.parametrize("n_goal", [1, 2, 3, 7])
@@ -26,7 +26,7 @@ def test_goal_subset_grows_from_one_to_all(n_goal):
     assert ks[0] == 1
     assert goal_subset_size(cfg, 900, n_goal) == n_goal
     assert all(1 <= k <= n_goal for k in ks)
-    assert all(a <= b for a, b in zip(ks, ks[1:]))
+    assert all(a <= b for a, b in zip(ks, ks[1:], strict=False))
     if n_goal == 7:
         assert goal_subset_size(cfg, 450, 7) == 4  # halfway: 1 + 0.5 * 6
 
