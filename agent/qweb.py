@@ -32,6 +32,8 @@ class QWebConfig:
     """Tokens kept per element attribute (and per attribute overlap sequence)."""
     field_tokens: int = 8
     """Tokens kept per field key and per field value."""
+    kind_from_element: bool = True
+    """Q(s, a_C | a_D) also reads the element encoding (False: rows of M only, as in the paper)."""
 
     def __post_init__(self) -> None:
         """Reject sizes the network cannot use."""
@@ -98,7 +100,9 @@ class QWeb(nn.Module):
         self.lstm_backward = nn.LSTM(2 * d + N_FLAGS, h // 2, batch_first=True)
         self.element_fc = nn.Linear(h, h)
         self.element_q_fc = nn.Linear(mf, mf)
-        self.kind_q_fc = nn.Linear(mf, 2)
+        # With one field a row of M is a single number, too little to tell a text box (type)
+        # from a button (click); kind_from_element adds the element encoding to this FC.
+        self.kind_q_fc = nn.Linear(mf + (h if config.kind_from_element else 0), 2)
         if config.shallow:
             self.shallow_element_fc = nn.Linear(2 * N_SHALLOW, 1)
             self.shallow_field_fc = nn.Linear(2 * N_SHALLOW, 1)
@@ -196,7 +200,8 @@ class QWeb(nn.Module):
         m = torch.einsum("bnh,bfh->bnf", elements, fields) * fv[:, None, :]  # (B, N, F)
         rows = F.pad(m, (0, mf - nf))  # (B, N, max_fields)
         q_element = (self.element_q_fc(rows)[..., :nf] * fv[:, None, :]).sum(-1)  # (B, N)
-        q_kind = self.kind_q_fc(rows)  # (B, N, 2)
+        kind_in = torch.cat([rows, elements], -1) if self.config.kind_from_element else rows
+        q_kind = self.kind_q_fc(kind_in)  # (B, N, 2)
         q_field = m  # (B, N, F): Q(s, a_T | a_D) = M
         if self.config.shallow:
             sh_el, sh_f = self.shallow_q(batch)  # (B, N), (B, F)

@@ -176,3 +176,18 @@ def test_shallow_q_matches_a_loop_reference_with_siblings() -> None:
         ref_f = torch.tanh(model.shallow_field_fc(matrix.sum(0))).squeeze(-1)
     assert torch.allclose(q_el[0], ref_el * model.shallow_element_scale, atol=1e-5)
     assert torch.allclose(q_f[0], ref_f * model.shallow_field_scale, atol=1e-5)
+
+
+@pytest.mark.parametrize("from_element", [True, False])
+def test_kind_q_reads_rows_of_m_and_optionally_the_element(from_element: bool) -> None:
+    torch.manual_seed(0)
+    config = dataclasses.replace(CONFIG, kind_from_element=from_element)
+    model = QWeb(config)
+    assert model.kind_q_fc.in_features == config.max_fields + (config.hidden_dim if from_element else 0)
+    batch = batch_of(calendar(), config=config)
+    with torch.no_grad():
+        # Zero the weights on the rows of M: only the element part (if any) and the bias remain.
+        model.kind_q_fc.weight[:, : config.max_fields] = 0.0
+        q = model(batch).q_kind[0]  # (N, 2)
+    varies = not torch.allclose(q, q[:1].expand_as(q))
+    assert varies == from_element
