@@ -1,0 +1,99 @@
+"""Real training in headless Chromium: it learns, and its checkpoint evaluates and records."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from agent import QWebConfig
+from browser_env import make_env
+from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
+from trainers.dqn import Trainer
+from trainers.evaluate import make_checkpoint_policy
+from trainers.record import record
+from trainers.rollout import RandomPolicy, run_episodes
+from trainers.seeding import EVAL_SEED_BASE
+
+pytestmark = pytest.mark.browser
+
+EVAL_EPISODES = 30
+
+
+@pytest.fixture(scope="module")
+def enter_text_run(tmp_path_factory):
+    """800 steps on enter-text (about 30 s; 100% greedy success from step ~500 when measured)."""
+    out = tmp_path_factory.mktemp("enter-text")
+    dqn = DQNConfig(eval_interval=400, eval_episodes=EVAL_EPISODES, checkpoint_interval=400, seed=0)
+    result = Trainer("enter-text", QWebConfig(), dqn, RewardConfig(), CurriculumConfig(), total_steps=800,
+                     out_dir=out, progress=False).run()
+    return out, result
+
+
+def test_enter_text_learns_far_beyond_random(enter_text_run):
+    _, result = enter_text_run
+    env = make_env("enter-text")
+    try:
+        random_rate = run_episodes(env, RandomPolicy(), EVAL_EPISODES, EVAL_SEED_BASE)["success_rate"]
+    finally:
+        env.close()
+    assert result.eval["episodes"] == EVAL_EPISODES
+    assert result.eval["success_rate"] >= random_rate + 0.5, (result.eval, random_rate)
+
+
+def test_checkpoint_evaluates_like_the_trained_net(enter_text_run):
+    out, result = enter_text_run
+    env = make_env("enter-text")
+    try:
+        again = run_episodes(env, make_checkpoint_policy(out / "checkpoint.pt"), EVAL_EPISODES, EVAL_SEED_BASE)
+    finally:
+        env.close()
+    assert again["success_rate"] == result.eval["success_rate"]
+    assert again["mean_reward"] == result.eval["mean_reward"]
+
+
+def test_record_writes_screenshots_trace_and_report(enter_text_run, tmp_path):
+    out, _ = enter_text_run
+    env = make_env("enter-text")
+    try:
+        rows = record(env, make_checkpoint_policy(out / "checkpoint.pt"), 1, tmp_path, seed=EVAL_SEED_BASE)
+    finally:
+        env.close()
+    folder = tmp_path / rows[0]["folder"]
+    trace = [json.loads(line) for line in (folder / "trace.jsonl").read_text().splitlines()]
+    assert len(trace) == rows[0]["steps"] >= 1
+    for step in trace:
+        assert (folder / step["screenshot"]).read_bytes()[:4] == b"\x89PNG"
+        assert step["q_top"]["element"] and step["elements"] and step["instruction"]["fields"]
+        assert {"reward", "potential", "action"} <= set(step)
+    report = (folder / "report.html").read_text()
+    assert report.count("data:image/png;base64,") == len(trace) + 1  # every step and the final page
+    x, y, w, h = trace[0]["element_bbox"]
+    assert f"left:{x}px;top:{y}px;width:{w}px;height:{h}px" in report  # the chosen element is outlined
+    assert (tmp_path / "index.html").exists()
+
+
+def qweb(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "trainers.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_cli_train_resume_and_eval(tmp_path):
+    run = str(tmp_path / "run")
+    common = ("train", "--task", "click-test", "--out", run, "--seed", "1", "--learning-starts", "20",
+              "--eval-episodes", "5", "--checkpoint-interval", "30")
+    first = qweb(*common, "--steps", "40")
+    assert first.returncode == 0, first.stderr
+    again = qweb(*common, "--steps", "40")
+    assert again.returncode == 2 and "--resume" in again.stderr  # never overwrites a run by accident
+    changed = qweb(*common, "--steps", "80", "--resume", "--learning-rate", "0.5")
+    assert changed.returncode == 2 and "learning_rate" in changed.stderr
+    resumed = qweb(*common, "--steps", "80", "--resume")
+    assert resumed.returncode == 0, resumed.stderr
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["global_step"] == 80
+    ev = qweb("eval", "--task", "click-test", "--policy", f"{run}/checkpoint.pt", "--episodes", "3", "--json")
+    assert ev.returncode == 0, ev.stderr
+    result = json.loads(ev.stdout)
+    assert result["policy"].endswith("checkpoint.pt") and len(result["per_episode"]) == 3
