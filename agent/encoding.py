@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
+from torch.nn.utils.rnn import pad_sequence
 
 from agent.vocab import Vocabulary, tokenize
 
@@ -283,55 +284,55 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
     )
 
 
+def _pad(tensors: list[torch.Tensor], size: int, value: float = 0) -> torch.Tensor:
+    """Stack tensors of different first sizes, padded with ``value`` to ``size`` rows."""
+    if all(t.shape[0] == 0 for t in tensors):  # pad_sequence needs one non-empty row
+        return torch.full((len(tensors), size, *tensors[0].shape[1:]), value, dtype=tensors[0].dtype)
+    out = pad_sequence(tensors, batch_first=True, padding_value=value)
+    if out.shape[1] < size:
+        out = torch.cat([out, out.new_full((out.shape[0], size - out.shape[1], *out.shape[2:]), value)], 1)
+    return out
+
+
 def collate(encoded: list[EncodedObs]) -> ObsBatch:
     """Pad encoded observations to the largest tree and instruction in the batch.
 
     Both padded sizes are at least 1 so that every tensor is non-empty; padding is never valid
-    nor allowed.
+    nor allowed. The encodings themselves are left unchanged.
     """
     if not encoded:
         raise ValueError("collate needs at least one observation")
     b = len(encoded)
-    n = max(1, max(e.n_elements for e in encoded))
-    nf = max(1, max(e.n_fields for e in encoded))
-    n_attr = len(ATTRIBUTES)
-    n_tok = max(e.element_tokens.shape[2] for e in encoded)
-    ft = max(e.key_tokens.shape[1] for e in encoded)
+    n_el = torch.tensor([e.n_elements for e in encoded])
+    n_f = torch.tensor([e.n_fields for e in encoded])
+    n, nf = max(1, int(n_el.max())), max(1, int(n_f.max()))
+    rows = torch.arange(b)
 
-    tokens = torch.zeros(b, n, n_attr, n_tok, dtype=torch.long)
-    flags = torch.zeros(b, n, N_FLAGS)
-    element_valid = torch.zeros(b, n, dtype=torch.bool)
-    parent = torch.full((b, n), -1, dtype=torch.long)
-    key_tokens = torch.zeros(b, nf, ft, dtype=torch.long)
-    value_tokens = torch.zeros(b, nf, ft, dtype=torch.long)
-    field_valid = torch.zeros(b, nf, dtype=torch.bool)
+    def stack(name: str, size: int, value: float = 0) -> torch.Tensor:
+        return _pad([getattr(e, name) for e in encoded], size, value)
+
+    element_valid = torch.arange(n)[None, :] < n_el[:, None]  # (B, N)
+    field_valid = torch.arange(nf)[None, :] < n_f[:, None]  # (B, F)
+    # Sparse parts: one flat index per entry, offset by its observation's row.
+    sp_rows = rows.repeat_interleave(torch.tensor([e.shallow_value.numel() for e in encoded]))
+    sp = torch.cat([e.shallow_pos for e in encoded]).long()  # (S, 3)
     shallow = torch.zeros(b, n, nf, N_SHALLOW)
-    element_mask = torch.zeros(b, n, dtype=torch.bool)
-    type_mask = torch.zeros(b, n, dtype=torch.bool)
-    ov_el, ov_f, ov_tok, ov_w = [], [], [], []
-    for j, e in enumerate(encoded):
-        ne, fe = e.n_elements, e.n_fields
-        tokens[j, :ne, :, : e.element_tokens.shape[2]] = e.element_tokens
-        flags[j, :ne] = e.element_flags
-        element_valid[j, :ne] = True
-        parent[j, :ne] = e.parent
-        key_tokens[j, :fe, : e.key_tokens.shape[1]] = e.key_tokens
-        value_tokens[j, :fe, : e.value_tokens.shape[1]] = e.value_tokens
-        field_valid[j, :fe] = True
-        element_mask[j, :ne] = e.element_allowed
-        type_mask[j, :ne] = e.type_allowed
-        if e.shallow_value.numel():
-            sp = e.shallow_pos.long()
-            shallow[j, sp[:, 0], sp[:, 1], sp[:, 2]] = e.shallow_value
-        op = e.overlap_pos.long()
-        ov_el.append(j * n + op[:, 0])
-        ov_f.append(j * nf + op[:, 1])
-        ov_tok.append(e.overlap_token.long())
-        ov_w.append(e.overlap_weight)
+    shallow[sp_rows, sp[:, 0], sp[:, 1], sp[:, 2]] = torch.cat([e.shallow_value for e in encoded])
+    ov_rows = rows.repeat_interleave(torch.tensor([e.overlap_token.numel() for e in encoded]))
+    op = torch.cat([e.overlap_pos for e in encoded]).long()  # (M, 2)
     return ObsBatch(
-        element_tokens=tokens, element_flags=flags, element_valid=element_valid, parent=parent,
-        key_tokens=key_tokens, value_tokens=value_tokens, field_valid=field_valid,
-        overlap_element=torch.cat(ov_el), overlap_field=torch.cat(ov_f),
-        overlap_token=torch.cat(ov_tok), overlap_weight=torch.cat(ov_w),
-        shallow=shallow, element_mask=element_mask, type_mask=type_mask,
+        element_tokens=stack("element_tokens", n).long(),
+        element_flags=stack("element_flags", n).float(),
+        element_valid=element_valid,
+        parent=stack("parent", n, -1).long(),
+        key_tokens=stack("key_tokens", nf).long(),
+        value_tokens=stack("value_tokens", nf).long(),
+        field_valid=field_valid,
+        overlap_element=ov_rows * n + op[:, 0],
+        overlap_field=ov_rows * nf + op[:, 1],
+        overlap_token=torch.cat([e.overlap_token for e in encoded]).long(),
+        overlap_weight=torch.cat([e.overlap_weight for e in encoded]).float(),
+        shallow=shallow,
+        element_mask=stack("element_allowed", n),
+        type_mask=stack("type_allowed", n),
     )

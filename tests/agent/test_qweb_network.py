@@ -191,3 +191,12 @@ def test_kind_q_reads_rows_of_m_and_optionally_the_element(from_element: bool) -
         q = model(batch).q_kind[0]  # (N, 2)
     varies = not torch.allclose(q, q[:1].expand_as(q))
     assert varies == from_element
+
+
+def test_empty_observation_gives_finite_q_and_a_safe_action() -> None:
+    from agent import max_composite_q, select_actions
+
+    q = QWeb(CONFIG)(batch_of(observation([], [])))
+    assert torch.isfinite(q.q_element).all() and not q.element_mask.any()
+    assert select_actions(q, "greedy").tolist() == [[0, 0, 0]]
+    assert max_composite_q(q).tolist() == [0.0]
