@@ -36,6 +36,7 @@ import torch.nn.functional as F
 from tqdm import tqdm
 
 from agent import (
+    EncodedObs,
     QOutput,
     QWeb,
     QWebConfig,
@@ -224,7 +225,7 @@ class Trainer:
         ckpt = load_checkpoint(self.out / CHECKPOINT_NAME)
         check_compatible(ckpt, task=self.task, configs=self.configs())
         try:
-            self.rb.load(self.out / REPLAY_NAME, obs_cls=type(self._probe_obs()))
+            self.rb.load(self.out / REPLAY_NAME, obs_cls=EncodedObs)
         except ReplayFormatError as exc:
             raise CheckpointError(f"cannot resume from {self.out}: {exc}") from exc
         if (self.rb.pos, len(self.rb)) != (ckpt.extra.get("replay_pos"), ckpt.extra.get("replay_len")):
@@ -240,11 +241,6 @@ class Trainer:
         self.elapsed_before = float(ckpt.extra.get("elapsed_seconds", 0.0))
         self.timers = Timers(ckpt.extra.get("timers"))
         logger.info("resumed %s at step %d, episode %d", self.out, self.global_step, self.episodes)
-
-    def _probe_obs(self) -> Any:
-        # The EncodedObs type, from a tiny observation (the replay restores that type).
-        obs = {"utterance": "", "fields": ({"key": "k", "value": "v"},), "elements": ()}
-        return encode_observation(obs, Vocabulary(max_size=2), self.model_config, grow=False)
 
     def elapsed(self) -> float:
         """Wall-clock seconds of the run, including before a resume."""
