@@ -24,7 +24,7 @@ class QWebConfig:
     """Size of the learned word embeddings (no pretrained vectors)."""
     hidden_dim: int = 64
     """Size of field and element encodings (the biLSTM has hidden_dim // 2 per direction)."""
-    shallow: bool = True
+    shallow: bool = False
     """Add the shallow encodings and their gates (equations 2 and 3)."""
     max_fields: int = 8
     """Most instruction fields; the FCs over rows of M take this many inputs."""

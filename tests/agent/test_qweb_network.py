@@ -11,7 +11,7 @@ from qweb_obs import element, login_form, observation
 
 from agent import QWeb, QWebConfig, Vocabulary, collate, encode_observation
 
-CONFIG = QWebConfig(vocab_size=1000)
+CONFIG = QWebConfig(vocab_size=1000, shallow=True)
 
 
 def calendar() -> dict:
