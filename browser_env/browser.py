@@ -129,19 +129,27 @@ def launch_browser(playwright, headless: bool = True, marker: str | None = None)
 
 
 def browser_pids(marker: str) -> list[int]:
-    """Process ids of the Chromium launched with ``marker`` (main process first)."""
-    found = []
+    """Process ids of the Chromium launched with ``marker``: main process first, then its descendants."""
+    parent: dict[int, int] = {}
+    main = []
     for proc in Path("/proc").iterdir():
         if not proc.name.isdigit():
             continue
         try:
+            stat = (proc / "stat").read_text()
             cmd = (proc / "cmdline").read_bytes().split(b"\0")
         except OSError:
             continue
+        parent[int(proc.name)] = int(stat.rsplit(")", 1)[1].split()[1])
         if f"--qweb-instance={marker}".encode() in cmd:
-            is_main = not any(c.startswith(b"--type=") for c in cmd)
-            found.append((0 if is_main else 1, int(proc.name)))
-    return [pid for _, pid in sorted(found)]
+            main.append(int(proc.name))
+    found = sorted(main)
+    frontier = set(found)
+    while frontier:
+        kids = {pid for pid, ppid in parent.items() if ppid in frontier and pid not in found}
+        found.extend(sorted(kids))
+        frontier = kids
+    return found
 
 
 def new_context(browser, sandbox: Sandbox, width: int = 340, height: int = 440):  # noqa: ANN001, ANN201
