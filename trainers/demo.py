@@ -10,8 +10,7 @@ import argparse
 import json
 from pathlib import Path
 
-# Held-out evaluation seeds start here; training episodes use seeds below it.
-EVAL_SEED = 10_000_000
+from trainers.seeding import EVAL_SEED_BASE as EVAL_SEED  # held out from every run's training seeds
 
 
 def run_demo(args: argparse.Namespace) -> int:
