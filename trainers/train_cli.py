@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import sys
 from pathlib import Path
 
@@ -67,6 +68,26 @@ def build_configs(args: argparse.Namespace) -> tuple[QWebConfig, DQNConfig, Rewa
     )
 
 
+def check_writable(out: Path, need_bytes: int = 50 * 2**20) -> None:
+    """Fail before training when the run folder cannot be written or the disk is nearly full.
+
+    Raises:
+        ValueError: saying what is wrong with the folder.
+    """
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write-test"
+        probe.write_bytes(b"ok")
+        probe.unlink()
+    except OSError as exc:
+        raise ValueError(f"--out {out} is not a writable folder: {exc.strerror or exc}") from exc
+    free = shutil.disk_usage(out).free
+    if free < need_bytes:
+        raise ValueError(
+            f"--out {out}: only {free // 2**20} MiB free on its disk; checkpoints need at least {need_bytes // 2**20} MiB"
+        )
+
+
 def run_train(args: argparse.Namespace) -> int:
     """Train; print the final evaluation. Returns the exit status."""
     from trainers.dqn import Trainer
@@ -75,6 +96,9 @@ def run_train(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if not args.resume and (out / "checkpoint.pt").exists():
         raise ValueError(f"{out} already holds a run; pass --resume to continue it or choose another --out")
+    if args.resume and not (out / "checkpoint.pt").exists():
+        raise ValueError(f"--resume: {out} holds no checkpoint.pt to continue; drop --resume to start a run")
+    check_writable(out)
     trainer = Trainer(
         args.task,
         model_cfg,

@@ -1,0 +1,65 @@
+"""qweb train killed with SIGKILL resumes; bad run folders are refused before training."""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from trainers.checkpoint import load_checkpoint
+
+pytestmark = pytest.mark.browser
+TRAIN = [sys.executable, "-m", "trainers.cli", "train", "--task", "click-test", "--no-progress",
+         "--checkpoint-interval", "50", "--eval-interval", "100000", "--learning-starts", "20"]
+
+
+def test_sigkill_at_a_random_moment_then_resume(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.Popen([*TRAIN, "--steps", "100000", "--out", str(out)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, start_new_session=True)
+    try:
+        deadline = time.time() + 120
+        while not (out / "checkpoint.pt").exists():
+            assert proc.poll() is None, proc.stderr.read().decode()
+            assert time.time() < deadline, "no checkpoint written within 120 s"
+            time.sleep(0.2)
+        time.sleep(random.uniform(0.5, 3.0))  # somewhere mid-run, maybe mid-write
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+        proc.stderr.close()
+    assert not list(out.glob("*.tmp")) or (out / "checkpoint.pt").exists()
+    before = load_checkpoint(out / "checkpoint.pt")  # never half-written
+    steps_before = before.counters["global_step"]
+    target = 400
+    r = subprocess.run([*TRAIN, "--steps", str(target), "--out", str(out), "--resume"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["global_step"] >= target
+    steps = [json.loads(line)["global_step"] for line in (out / "metrics.jsonl").read_text().splitlines()]
+    assert steps == sorted(steps), "metrics.jsonl must continue, not restart"
+    assert 0 < steps_before <= summary["global_step"]
+
+
+@pytest.mark.parametrize("where", ["file", "nested-under-file"])
+def test_unwritable_out_is_refused_before_training(tmp_path, where):
+    blocker = tmp_path / "afile"
+    blocker.write_text("x")
+    out = blocker if where == "file" else blocker / "run"
+    r = subprocess.run([*TRAIN, "--steps", "10", "--out", str(out)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2
+    assert "qweb: error:" in r.stderr and "--out" in r.stderr
+    assert blocker.read_text() == "x"  # nothing overwritten
+
+
+def test_resume_without_a_run_is_refused(tmp_path):
+    r = subprocess.run([*TRAIN, "--steps", "10", "--out", str(tmp_path / "none"), "--resume"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "holds no checkpoint.pt" in r.stderr
