@@ -204,7 +204,7 @@ class WebEnv(gym.Env):
         return self._obs, info
 
     def _start(self, page_seed: int, page_options: dict) -> dict:
-        if not self._loaded or not self._on_task_page():
+        if self.task.reload_on_reset or not self._loaded or not self._on_task_page():
             self._load()
         return self._call("reset", page_seed, page_options, self._opts)
 

@@ -156,7 +156,7 @@ class PageSession:
     """
 
     mounts: dict[str, Path]
-    init_scripts: tuple[Path, ...] = ()
+    init_scripts: tuple[Path | str, ...] = ()
     width: int = 340
     height: int = 440
     context: BrowserContext | None = None
@@ -180,7 +180,11 @@ class PageSession:
             self.sandbox = Sandbox(dict(self.mounts))
             self.context = new_context(browser, self.sandbox, self.width, self.height)
             for script in self.init_scripts:
-                self.context.add_init_script(path=str(script))
+                # A Path is a script file; a str is script source (e.g. a form spec as JSON data).
+                if isinstance(script, Path):
+                    self.context.add_init_script(path=str(script))
+                else:
+                    self.context.add_init_script(script=script)
             # Pages may not open windows that escape the environment.
             self.context.on("page", self._on_new_page)
             self.page = self.context.new_page()

@@ -39,6 +39,7 @@ class TaskSpec:
             e.g. an adapter giving official pages the qweb runtime protocol.
         fields_from_utterance: turns the utterance into ordered (key, value) fields when the
             page does not supply them (official tasks use the package's field extractor).
+        reload_on_reset: load the page afresh for every episode (user forms).
         deterministic: whether a seed gives the same episode every time.
         note: why a task is not deterministic, or other caveats.
     """
@@ -55,7 +56,8 @@ class TaskSpec:
     trivial: bool = False
     source: str = "bundled"
     mount: str = "/miniwob"
-    init_scripts: tuple[Path, ...] = ()
+    init_scripts: tuple[Path | str, ...] = ()
+    reload_on_reset: bool = False
     fields_from_utterance: Callable[[str], list[tuple[str, str]]] | None = field(default=None, compare=False)
     deterministic: bool = True
     note: str = ""

@@ -14,7 +14,17 @@ from tqdm import tqdm
 logger = logging.getLogger(__name__)
 
 
-def _make_env(task: str, **kwargs):  # noqa: ANN202
+def _make_env(task: str | None, form: str | None = None, spec: str | None = None, **kwargs):  # noqa: ANN202
+    """The env of a task id, or of a user form page with its spec."""
+    if form is not None or spec is not None:
+        if form is None or spec is None:
+            raise ValueError("--form and --spec go together: the page and its JSON spec")
+        from browser_env.env import WebEnv
+        from browser_env.forms import form_task
+
+        return WebEnv(form_task(form, spec), **kwargs)
+    if task is None:
+        raise ValueError("say which task: --task T, or --form page.html --spec spec.json")
     from browser_env import make_env
 
     return make_env(task, **kwargs)
@@ -57,9 +67,9 @@ def cmd_eval(args: argparse.Namespace) -> int:
     from trainers.rollout import run_episodes
 
     policy = make_policy(args.policy)
-    env = _make_env(args.task, element_cap=args.element_cap)
+    env = _make_env(args.task, args.form, args.spec, element_cap=args.element_cap)
     try:
-        with tqdm(total=args.episodes, desc=f"eval {args.task}", unit="ep", disable=None, file=sys.stderr) as bar:
+        with tqdm(total=args.episodes, desc=f"eval {env.unwrapped.task.name}", unit="ep", disable=None, file=sys.stderr) as bar:
             seen = {"episodes": 0, "wins": 0}
 
             def tick(row: dict) -> None:
@@ -86,7 +96,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
 def cmd_show(args: argparse.Namespace) -> int:
     """Save a screenshot of one episode's first page (or after the oracle's steps)."""
-    env = _make_env(args.task)
+    env = _make_env(args.task, args.form, args.spec)
     try:
         obs, info = env.reset(seed=args.seed)
         for _ in range(args.oracle_steps):
@@ -101,7 +111,7 @@ def cmd_show(args: argparse.Namespace) -> int:
         env.unwrapped.page.screenshot(path=str(out))
     finally:
         env.close()
-    print(f"{args.task} seed {args.seed}: {obs['utterance']}")
+    print(f"{env.unwrapped.task.name} seed {args.seed}: {obs['utterance']}")
     print("fields: " + ", ".join(f"{f['key']}={f['value']!r}" for f in obs["fields"]))
     print(f"screenshot: {out}")
     return 0
@@ -112,6 +122,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from trainers.demo import run_demo
 
     return run_demo(args)
+
+
+def _add_task_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--task", help="task id (see `qweb tasks`)")
+    p.add_argument("--form", help="a user form page (HTML) to run instead of a task; needs --spec")
+    p.add_argument("--spec", help="the form's JSON spec: instruction fields, goal, submit (docs/forms.md)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -125,7 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_tasks)
 
     p = sub.add_parser("eval", help="evaluate a policy (oracle, random or a checkpoint)")
-    p.add_argument("--task", required=True)
+    _add_task_arguments(p)
     p.add_argument("--policy", default="oracle", help="oracle, random, or a checkpoint path")
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--seed", type=int, default=0, help="episode i uses seed SEED+i")
@@ -134,7 +150,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_eval)
 
     p = sub.add_parser("show", help="screenshot one episode's page")
-    p.add_argument("--task", required=True)
+    _add_task_arguments(p)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--screenshot", required=True, help="PNG file to write")
     p.add_argument("--oracle-steps", type=int, default=0, help="let the oracle act this many steps first")

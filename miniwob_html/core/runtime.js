@@ -173,10 +173,13 @@
       ep.seed = seed >>> 0; ep.done = false; ep.success = false; ep.error = null; ep.subset = null;
       const rng = makeRng(ep.seed);
       Math.random = rng;
-      const area = QWEB.area();
-      area.innerHTML = '';
-      area.className = '';
-      area.removeAttribute('style');
+      // User forms (task.keepPage) are reloaded per episode and never cleared here.
+      const area = QWEB.area() || document.body;
+      if (!task.keepPage) {
+        area.innerHTML = '';
+        area.className = '';
+        area.removeAttribute('style');
+      }
       if (document.activeElement && document.activeElement.blur) document.activeElement.blur();
       const instr = task.setup(rng, area, options) || {};
       ep.fields = (instr.fields || []).map(function (kv) { return [String(kv[0]), String(kv[1])]; });
