@@ -59,3 +59,16 @@ def test_bad_input_gets_a_one_line_error(args, message):
     r = qweb(*args)
     assert r.returncode == 2
     assert message in r.stderr and r.stderr.count("\n") == 1
+
+
+def test_corrupt_checkpoint_is_refused_in_one_line(tmp_path):
+    bad = tmp_path / "checkpoint.pt"
+    bad.write_bytes(b"\x00not a checkpoint at all")
+    r = qweb("eval", "--task", "click-test", "--policy", str(bad), "--episodes", "1")
+    assert r.returncode == 2 and r.stderr.startswith("qweb: error:") and r.stderr.count("\n") == 1
+    assert bad.read_bytes() == b"\x00not a checkpoint at all"
+
+
+def test_form_without_spec_is_refused():
+    r = qweb("eval", "--form", "examples/forms/contact.html", "--episodes", "1")
+    assert r.returncode == 2 and "--form and --spec go together" in r.stderr
