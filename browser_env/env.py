@@ -121,16 +121,19 @@ class WebEnv(gym.Env):
         dog = watchdog()
         dog.arm(self.call_timeout)
         try:
-            out = json.loads(page.evaluate(_CALL, [method, list(args)]))
+            raw = page.evaluate(_CALL, [method, list(args)])
         except PlaywrightError as exc:
             dog.disarm()
             raise self._failure(exc, page) from exc
         finally:
             dog.disarm()
+        return self._decode(raw)
+
+    def _decode(self, raw: str) -> Any:
         errs = self._session.take_errors()
         if errs:
             raise PageScriptError(f"{self.task.name}: page script error: {errs[0]}")
-        return out
+        return json.loads(raw)
 
     def _failure(self, exc: Exception, page: Any) -> Exception:
         """Turn a failed page call into the error that says what happened."""
@@ -174,6 +177,15 @@ class WebEnv(gym.Env):
     # ------------------------------------------------------------------- gym --
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         """Start an episode; see the class docstring for the options."""
+        page_seed, page_options, warm_p = self._plan_reset(seed, options)
+        try:
+            out = self._start(page_seed, page_options)
+        except BrowserCrashedError:
+            logger.warning("%s: browser died; relaunching", self.task.name)
+            out = self._start(page_seed, page_options)
+        return self._finish_reset(out, page_seed, warm_p)
+
+    def _plan_reset(self, seed: int | None, options: dict | None) -> tuple[int, dict, float]:
         super().reset(seed=seed)
         options = dict(options or {})
         page_seed = int(seed) if seed is not None else int(self.np_random.integers(0, 2**31 - 1))
@@ -183,11 +195,9 @@ class WebEnv(gym.Env):
             page_options["goal_subset"] = [int(i) for i in options.pop("goal_subset")]
         if options:
             raise ValueError(f"unknown reset options: {', '.join(options)}")
-        try:
-            out = self._start(page_seed, page_options)
-        except BrowserCrashedError:
-            logger.warning("%s: browser died; relaunching", self.task.name)
-            out = self._start(page_seed, page_options)
+        return page_seed, page_options, warm_p
+
+    def _finish_reset(self, out: dict, page_seed: int, warm_p: float) -> tuple[dict, dict]:
         instruction = out["instruction"]
         if self.task.fields_from_utterance is not None:
             instruction["fields"] = [list(kv) for kv in self.task.fields_from_utterance(instruction["utterance"])]
@@ -216,29 +226,40 @@ class WebEnv(gym.Env):
 
     def step(self, action: dict | WebAction) -> tuple[dict, float, bool, bool, dict]:
         """Take one composite action."""
+        method, args, invalid = self._plan_step(action)
+        try:
+            out, exc = self._call(method, *args), None
+        except (BrowserCrashedError, PageScriptError) as err:
+            out, exc = None, err
+        return self._finish_step(out, invalid, exc)
+
+    def _plan_step(self, action: dict | WebAction) -> tuple[str, list, str | None]:
+        """The page call a step needs: ``(method, args, invalid reason or None)``."""
         if self._done or self._obs is None:
             raise RuntimeError("step() called before reset() or after the episode ended; call reset()")
         self._steps += 1
         web, invalid = self._resolve(action)
-        navigated = None
         if web is None:
-            out = self._call("observe", self._opts)
+            return "observe", [self._opts], invalid
+        text = self._fields[web.field][1] if web.kind == ActionKind.TYPE else ""
+        act = {"kind": "click" if web.kind == ActionKind.CLICK else "type", "ref": web.ref, "text": text}
+        return "step", [act, self._opts], None
+
+    def _finish_step(self, out: dict | None, invalid: str | None, exc: Exception | None) -> tuple:
+        """Rewards, episode end and observation from the page's answer (or its failure)."""
+        navigated = None
+        if isinstance(exc, BrowserCrashedError):
+            return self._end_crashed(exc)
+        if isinstance(exc, PageTimeoutError):
+            self._done = True
+            raise exc
+        if exc is not None:
+            if not any(s in str(exc) for s in _CONTEXT_GONE) and self._on_task_page():
+                raise exc
+            navigated = "page navigated away"
         else:
-            text = self._fields[web.field][1] if web.kind == ActionKind.TYPE else ""
-            act = {"kind": "click" if web.kind == ActionKind.CLICK else "type", "ref": web.ref, "text": text}
-            try:
-                out = self._call("step", act, self._opts)
-                invalid = out.get("invalid")
-                navigated = out.get("navigated")
-            except BrowserCrashedError as exc:
-                return self._end_crashed(exc)
-            except PageTimeoutError:
-                self._done = True
-                raise
-            except PageScriptError as exc:
-                if not any(s in str(exc) for s in _CONTEXT_GONE) and self._on_task_page():
-                    raise
-                out, navigated = None, "page navigated away"
+            invalid = out.get("invalid") or invalid
+            navigated = out.get("navigated")
         if navigated is None and not self._on_task_page():
             navigated = self._session.page.url if self._session.page else "page closed"
         if navigated is not None:
