@@ -28,6 +28,7 @@ def _register_all() -> None:
             register(
                 id=env_id(name),
                 entry_point="browser_env.env:WebEnv",
+                vector_entry_point="browser_env.vector:WebVectorEnv",
                 kwargs={"task": name},
                 max_episode_steps=None,
                 disable_env_checker=False,
@@ -45,7 +46,12 @@ def _register_official() -> None:
         return
     for name in names:
         if env_id(PREFIX + name) not in registry:
-            register(id=env_id(PREFIX + name), entry_point="browser_env.env:WebEnv", kwargs={"task": PREFIX + name})
+            register(
+                id=env_id(PREFIX + name),
+                entry_point="browser_env.env:WebEnv",
+                vector_entry_point="browser_env.vector:WebVectorEnv",
+                kwargs={"task": PREFIX + name},
+            )
 
 
 def make_env(task: str, **kwargs):  # noqa: ANN201 - returns a gymnasium.Env

@@ -49,17 +49,49 @@ def bench_env(task: str, seconds: float, seed: int = 0, element_cap: int = 100) 
     }
 
 
+def bench_vector(task: str, seconds: float, num_envs: int, seed: int = 0) -> dict:
+    """Like ``bench_env`` with ``num_envs`` pages stepped together (``WebVectorEnv``)."""
+    from browser_env.vector import WebVectorEnv
+
+    venv = WebVectorEnv(task, num_envs)
+    policies = [RandomPolicy() for _ in range(num_envs)]
+    try:
+        obs, _ = venv.reset(seed=seed)
+        for i, p in enumerate(policies):
+            p.begin(seed + i)
+        steps = episodes = 0
+        start = time.perf_counter()
+        while time.perf_counter() - start < seconds:
+            acts = [p.act(None, o, None) for p, o in zip(policies, venv.unbatch(obs), strict=True)]
+            # Sub-envs that autoreset this step take no action: count actions taken (resets included in time).
+            steps += num_envs - int(venv.resetting().sum())
+            obs, _, terminated, truncated, _ = venv.step(acts)
+            episodes += int((terminated | truncated).sum())
+        elapsed = time.perf_counter() - start
+    finally:
+        venv.close()
+    return {
+        "task": task, "num_envs": num_envs, "seconds": round(elapsed, 3), "steps": steps, "episodes": episodes,
+        "steps_per_second": round(steps / elapsed, 1), "episodes_per_second": round(episodes / elapsed, 2),
+        "machine": machine(),
+    }
+
+
 def add_bench_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``qweb bench``."""
     p.add_argument("--task", required=True)
     p.add_argument("--seconds", type=float, default=10.0)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--num-envs", type=int, default=1, help="pages stepped together in one browser")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
 def run_bench(args: argparse.Namespace) -> int:
     """Run the benchmark and print the result."""
-    r = bench_env(args.task, args.seconds, args.seed)
+    if args.num_envs > 1:
+        r = bench_vector(args.task, args.seconds, args.num_envs, args.seed)
+    else:
+        r = bench_env(args.task, args.seconds, args.seed)
     if args.json:
         print(json.dumps(r))
     else:
