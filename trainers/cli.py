@@ -168,6 +168,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_optional(sub, "trainers.train_cli", "train", "add_train_arguments", "run_train", "train a QWeb agent")
     _add_optional(sub, "trainers.train_cli", "record", "add_record_arguments", "run_record", "record episodes")
     _add_optional(sub, "trainers.bench", "bench", "add_bench_arguments", "run_bench", "measure env speed")
+    _add_optional(sub, "trainers.inet_cli", "train-inet", "add_train_inet_arguments", "run_train_inet",
+                  "train the INET instructor (MetaQWeb, section 5.1)")
+    _add_optional(sub, "trainers.inet_cli", "eval-inet", "add_eval_inet_arguments", "run_eval_inet",
+                  "evaluate an INET checkpoint on generated instructions")
     return ap
 
 
