@@ -157,7 +157,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_show)
 
     p = sub.add_parser("demo", help="the quick-start main job: train, evaluate, record")
-    p.add_argument("--task", default="login-user")
+    p.add_argument("--task", default="enter-password")
     p.add_argument("--steps", type=int, default=4000, help="training env steps")
     p.add_argument("--out", default="runs/demo")
     p.add_argument("--episodes", type=int, default=100, help="held-out evaluation episodes")
