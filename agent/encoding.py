@@ -78,6 +78,8 @@ class EncodedObs:
         shallow_value: (S,) its value.
         element_allowed: (N,) bool, the element may be acted on.
         type_allowed: (N,) bool, the element may be typed into.
+        value_field: (N,) int8 index of the first field whose value equals the element's
+            value word for word, -1 for none.
     """
 
     refs: list[int]
@@ -93,6 +95,7 @@ class EncodedObs:
     shallow_value: torch.Tensor
     element_allowed: torch.Tensor
     type_allowed: torch.Tensor
+    value_field: torch.Tensor
 
     @property
     def n_elements(self) -> int:
@@ -132,6 +135,7 @@ class ObsBatch:
         shallow: (B, N, F, N_SHALLOW) float shallow features.
         element_mask: (B, N) bool, element allowed.
         type_mask: (B, N) bool, typing allowed.
+        value_field: (B, N) long field whose value the element holds, -1 for none (and padding).
     """
 
     element_tokens: torch.Tensor
@@ -148,6 +152,7 @@ class ObsBatch:
     shallow: torch.Tensor
     element_mask: torch.Tensor
     type_mask: torch.Tensor
+    value_field: torch.Tensor
 
     @property
     def batch_size(self) -> int:
@@ -248,6 +253,8 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
     flags = np.zeros((n_el, N_FLAGS), dtype=np.uint8)
     allowed = np.zeros(n_el, dtype=bool)
     typeable = np.zeros(n_el, dtype=bool)
+    value_field = np.full(n_el, -1, dtype=np.int8)
+    field_values = [tuple(v) for v in matches.values]
     refs: list[int] = [int(el["ref"]) for el in elements]
     index_of = {r: i for i, r in enumerate(refs)}
     parent = np.array([index_of.get(int(el["parent"]), -1) for el in elements], dtype=np.int16)
@@ -257,6 +264,9 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
         allowed[i] = bool(el.get("visible", 1)) and (bool(el.get("leaf", 0)) or interactive)
         typeable[i] = text_like
         attributes = [tokenize(str(el.get(name, ""))) for name in ATTRIBUTES]
+        value_words = tuple(attributes[ATTRIBUTES.index("value")])
+        if value_words and value_words in field_values:
+            value_field[i] = field_values.index(value_words)
         for a, words in enumerate(attributes):
             if words:
                 ids = vocab.ids(words[:n_tok], grow)
@@ -281,6 +291,7 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
         shallow_value=torch.tensor(matches.sh_val, dtype=torch.float32),
         element_allowed=torch.from_numpy(allowed),
         type_allowed=torch.from_numpy(typeable),
+        value_field=torch.from_numpy(value_field),
     )
 
 
@@ -335,4 +346,5 @@ def collate(encoded: list[EncodedObs]) -> ObsBatch:
         shallow=shallow,
         element_mask=stack("element_allowed", n),
         type_mask=stack("type_allowed", n),
+        value_field=stack("value_field", n, -1).long(),
     )

@@ -34,6 +34,10 @@ class QWebConfig:
     """Tokens kept per field key and per field value."""
     kind_from_element: bool = True
     """Q(s, a_C | a_D) also reads the element encoding (False: rows of M only, as in the paper)."""
+    centered_heads: bool = False
+    """Centre Q(s, a_C | a_D) and Q(s, a_T | a_D) over the allowed kinds / fields (False: raw heads, as in the paper)."""
+    value_match: bool = False
+    """Tell the net which field's value each element holds (False: overlap word embeddings only, as in the paper)."""
 
     def __post_init__(self) -> None:
         """Reject sizes the network cannot use."""
@@ -76,6 +80,12 @@ def _mean_embedding(weight: torch.Tensor, tokens: torch.Tensor) -> torch.Tensor:
     return out.reshape(*tokens.shape[:-1], weight.shape[1])
 
 
+def _masked_mean(values: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """Mean of ``values`` (..., K) over the allowed entries of ``mask`` -> (..., 1); 0 where none is."""
+    m = mask.to(values.dtype)
+    return (values * m).sum(-1, keepdim=True) / m.sum(-1, keepdim=True).clamp(min=1.0)
+
+
 class QWeb(nn.Module):
     """QWeb (section 4.1): instruction, DOM-instruction overlap and DOM tree encoders, Q heads.
 
@@ -96,8 +106,15 @@ class QWeb(nn.Module):
         self.field_attention = nn.Parameter(torch.zeros(h))
         # The biLSTM as two one-way LSTMs: padded batches run unpacked (packing is several times
         # slower on CPU) and the backward one reads each tree reversed within its own length.
-        self.lstm_forward = nn.LSTM(2 * d + N_FLAGS, h // 2, batch_first=True)
-        self.lstm_backward = nn.LSTM(2 * d + N_FLAGS, h // 2, batch_first=True)
+        # value_match: a random password is a word seen in one episode only (and <unk> at test
+        # time), so the embedding of its overlap is noise and a filled box looks like an empty
+        # one. One "holds a field's value" flag into the biLSTM and one learned weight on the
+        # matching entry of M give that fact a word-independent signal.
+        n_in = 2 * d + N_FLAGS + int(config.value_match)
+        self.lstm_forward = nn.LSTM(n_in, h // 2, batch_first=True)
+        self.lstm_backward = nn.LSTM(n_in, h // 2, batch_first=True)
+        if config.value_match:
+            self.value_match_weight = nn.Parameter(torch.zeros(()))
         self.element_fc = nn.Linear(h, h)
         self.element_q_fc = nn.Linear(mf, mf)
         # With one field a row of M is a single number, too little to tell a text box (type)
@@ -144,7 +161,10 @@ class QWeb(nn.Module):
         cond = w.new_zeros(b * n, w.shape[1]).index_add(0, batch.overlap_element, words)
         cond = cond.reshape(b, n, -1)  # (B, N, d)
 
-        x = torch.cat([cond, elem, batch.element_flags], -1)  # (B, N, 2d + N_FLAGS)
+        parts = [cond, elem, batch.element_flags]
+        if self.config.value_match:
+            parts.append((batch.value_field >= 0).float()[..., None])  # (B, N, 1)
+        x = torch.cat(parts, -1)  # (B, N, 2d + N_FLAGS [+ 1])
         # Linearised tree in document pre-order (section 4.1, "Encoding DOM Trees").
         lengths = batch.element_valid.sum(1, keepdim=True)  # (B, 1)
         pos = torch.arange(n, device=x.device).expand(b, n)
@@ -197,7 +217,11 @@ class QWeb(nn.Module):
         elements = self.encode_elements(batch, fields)  # (B, N, h)
         fv = batch.field_valid.float()  # (B, F)
         # Context matrix M: pairwise similarity of element and field encodings.
-        m = torch.einsum("bnh,bfh->bnf", elements, fields) * fv[:, None, :]  # (B, N, F)
+        m = torch.einsum("bnh,bfh->bnf", elements, fields)  # (B, N, F)
+        if self.config.value_match:
+            holds = F.one_hot(batch.value_field.clamp(min=-1) + 1, nf + 1)[..., 1:]  # (B, N, F)
+            m = m + self.value_match_weight * holds.to(m.dtype)
+        m = m * fv[:, None, :]
         rows = F.pad(m, (0, mf - nf))  # (B, N, max_fields)
         q_element = (self.element_q_fc(rows)[..., :nf] * fv[:, None, :]).sum(-1)  # (B, N)
         kind_in = torch.cat([rows, elements], -1) if self.config.kind_from_element else rows
@@ -210,7 +234,16 @@ class QWeb(nn.Module):
             q_field = q_field * (1 - gv) + sh_f[:, None, :] * gv  # equation 3
         em = batch.element_mask & batch.element_valid  # (B, N)
         can_type = em & batch.type_mask & batch.field_valid.any(1, keepdim=True)
+        kind_mask = torch.stack([em, can_type], -1)  # (B, N, 2)
+        if self.config.centered_heads:
+            # Equation 1 is a sum whose parts the TD loss never sees apart, so a constant can
+            # drift between them: the field head of a rewarded typing action rose by ~1.2 for
+            # every element and every untried "type field f into e" then looked worth 2 (the
+            # return is at most 1). As advantages (dueling, Wang et al. 2016) the lower heads
+            # only rank kinds and fields, and Q(s, a_D) carries the level.
+            q_kind = q_kind - _masked_mean(q_kind, kind_mask)
+            q_field = q_field - _masked_mean(q_field, batch.field_valid[:, None, :].expand_as(q_field))
         return QOutput(
             q_element=q_element, q_kind=q_kind, q_field=q_field, element_mask=em,
-            kind_mask=torch.stack([em, can_type], -1), field_mask=batch.field_valid,
+            kind_mask=kind_mask, field_mask=batch.field_valid,
         )

@@ -35,6 +35,10 @@ class DQNConfig:
     """Transitions per gradient step."""
     gamma: float = 0.9
     """Discount factor of the TD target (0.9 widens the gap between the right action and a no-op)."""
+    n_steps: int = 1
+    """Steps per return in the TD target (1 = one-step DQN as in the paper)."""
+    value_clip: float = 0.0
+    """Clamp bootstrapped next values to [-value_clip, value_clip] (0 = off; 1 bounds them by the +1 success reward)."""
     train_freq: int = 1
     """Env steps between two rounds of gradient steps."""
     gradient_steps: int = 1

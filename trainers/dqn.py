@@ -101,7 +101,11 @@ def td_update(
             next_value = composite_q(q_next, next_actions)  # (B,)
         else:
             next_value = max_composite_q(q_next)  # (B,)
-        td_target = sample.rewards + config.gamma * (1.0 - sample.dones) * next_value
+        if config.value_clip > 0:
+            next_value = next_value.clamp(-config.value_clip, config.value_clip)
+        # Rewards are n-step sums; a non-final transition always spans exactly n_steps steps.
+        discount = config.gamma ** config.n_steps
+        td_target = sample.rewards + discount * (1.0 - sample.dones) * next_value
     loss = F.smooth_l1_loss(q_taken, td_target)
     optimizer.zero_grad(set_to_none=True)
     loss.backward()
@@ -124,6 +128,34 @@ def behaviour_action(q: QOutput, config: DQNConfig, eps: float, gen: torch.Gener
     if torch.rand((), generator=gen).item() < eps:
         return select_actions(q, "epsilon", epsilon=1.0, generator=gen)[0]
     return greedy_actions(q, "composite")[0]
+
+
+class NStepAccumulator:
+    """Turns one-step transitions into n-step ones (Sutton & Barto 7.1) before they are stored.
+
+    A transition leaves once ``n`` later rewards are known, with their discounted sum and the
+    observation ``n`` steps on; at an episode end every waiting transition leaves with the
+    rewards up to the end and ``done`` (the target then needs no bootstrap, so one fixed
+    ``gamma ** n`` discount is right for all the others).
+    """
+
+    def __init__(self, n: int, gamma: float) -> None:
+        """Wait for ``n`` rewards (1 = plain one-step transitions)."""
+        if n < 1:
+            raise ValueError(f"n_steps must be >= 1, got {n}")
+        self.n, self.gamma = n, gamma
+        self.pending: list[tuple[Any, torch.Tensor, float]] = []
+
+    def add(self, obs: Any, action: torch.Tensor, reward: float, next_obs: Any,
+            done: bool) -> list[tuple[Any, torch.Tensor, float, Any, bool]]:
+        """Take one step; returns the transitions ready for the replay buffer."""
+        self.pending.append((obs, action, reward))
+        ready = []
+        while self.pending and (done or len(self.pending) >= self.n):
+            ret = sum(r * self.gamma**i for i, (_, _, r) in enumerate(self.pending[: self.n]))
+            o, a, _ = self.pending.pop(0)
+            ready.append((o, a, ret, next_obs, done))
+        return ready
 
 
 @torch.no_grad()
@@ -180,6 +212,8 @@ class Trainer:
         self.target.requires_grad_(False)
         self.optimizer = torch.optim.Adam(self.model.parameters(), lr=dqn.learning_rate)
         self.rb = ReplayBuffer(dqn.buffer_size, seed=dqn.seed)
+        # Empty at every episode end, so checkpoints (written there) need not save it.
+        self.nstep = NStepAccumulator(dqn.n_steps, dqn.gamma)
         self.global_step = self.episodes = self.updates = 0
         self.timers = Timers()
         self.elapsed_before = 0.0
@@ -319,8 +353,9 @@ class Trainer:
                     learn_reward += potential_reward(potential, float(info["potential"]), self.reward.gamma)
                 potential = float(info["potential"])
                 next_enc = enc if done else self.encode(next_obs)
-                # 2. store
-                self.rb.add(enc, row, learn_reward, next_enc, done)
+                # 2. store (as n-step transitions)
+                for transition in self.nstep.add(enc, row, learn_reward, next_enc, done):
+                    self.rb.add(*transition)
                 enc = next_enc
                 self.global_step += 1
                 ep_reward += float(reward)

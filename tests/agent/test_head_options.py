@@ -1,0 +1,60 @@
+"""QWebConfig options beyond the paper: centred lower heads and the value-match signal."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import torch
+from qweb_obs import login_form
+
+from agent import QWeb, QWebConfig, Vocabulary, collate, encode_observation
+
+CONFIG = QWebConfig(vocab_size=1000)
+
+
+def filled_login_form() -> dict:
+    obs = login_form()
+    user = next(f["value"] for f in obs["fields"] if f["key"] == "username")
+    els = [dict(e) for e in obs["elements"]]
+    box = next(i for i, e in enumerate(els) if e["tag"] == "input")
+    els[box]["value"] = user
+    return {**obs, "elements": tuple(els)}, box
+
+
+def test_value_field_names_the_field_an_element_holds() -> None:
+    obs, box = filled_login_form()
+    enc = encode_observation(obs, Vocabulary(1000), CONFIG)
+    user_field = [f["key"] for f in obs["fields"]].index("username")
+    assert enc.value_field[box] == user_field
+    assert (enc.value_field >= 0).sum() == 1  # nothing else holds a field value
+    assert (encode_observation(login_form(), Vocabulary(1000), CONFIG).value_field == -1).all()
+
+
+def test_centred_heads_average_zero_over_allowed_kinds_and_fields() -> None:
+    torch.manual_seed(0)
+    config = dataclasses.replace(CONFIG, centered_heads=True, value_match=True)
+    obs, _ = filled_login_form()
+    q = QWeb(config)(collate([encode_observation(obs, Vocabulary(1000), config)]))
+    km = q.kind_mask.float()
+    kind_mean = (q.q_kind * km).sum(-1) / km.sum(-1).clamp(min=1)
+    assert torch.allclose(kind_mean, torch.zeros_like(kind_mean), atol=1e-6)
+    assert torch.allclose(q.q_field.mean(-1), torch.zeros(q.q_field.shape[:2]), atol=1e-6)
+    # Not degenerate: typing and clicking an input still get different values.
+    typeable = q.kind_mask[0, :, 1]
+    assert (q.q_kind[0, typeable, 0] != q.q_kind[0, typeable, 1]).all()
+
+
+def test_value_match_weight_moves_only_the_matching_entry_of_m() -> None:
+    torch.manual_seed(0)
+    config = dataclasses.replace(CONFIG, value_match=True)
+    obs, box = filled_login_form()
+    model = QWeb(config)
+    batch = collate([encode_observation(obs, Vocabulary(1000), config)])
+    before = model(batch).q_field.detach()
+    with torch.no_grad():
+        model.value_match_weight.fill_(2.0)
+    diff = model(batch).q_field.detach() - before
+    user_field = [f["key"] for f in obs["fields"]].index("username")
+    assert torch.isclose(diff[0, box, user_field], torch.tensor(2.0))
+    diff[0, box, user_field] = 0.0
+    assert diff.abs().max() < 1e-6
