@@ -46,6 +46,10 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     _add(parser, "--resume", action="store_true", help="continue the run in --out from its checkpoint.pt")
     _add(parser, "--element-cap", type=int, default=100, help="most DOM elements observed (default: 100)")
     _add(parser, "--no-progress", action="store_true", help="hide the progress bar")
+    _add(parser, "--trainer", choices=["dqn", "meta"], default="dqn",
+         help="dqn: the task's own instructions and rewards; meta: MetaQWeb, tasks made by RRND and a frozen "
+         "--inet (default: dqn)")
+    _add(parser, "--inet", default=None, help="--trainer meta: the INET checkpoint (qweb train-inet)")
     groups = (
         ("model", QWebConfig, ""),
         ("dqn", DQNConfig, None),
@@ -99,8 +103,16 @@ def run_train(args: argparse.Namespace) -> int:
     if args.resume and not (out / "checkpoint.pt").exists():
         raise ValueError(f"--resume: {out} holds no checkpoint.pt to continue; drop --resume to start a run")
     check_writable(out)
-    trainer = Trainer(
+    trainer_cls, extra = Trainer, ()
+    if getattr(args, "trainer", "dqn") == "meta":
+        from trainers.meta import MetaTrainer
+
+        if not args.inet or not os.path.exists(args.inet):
+            raise ValueError("--trainer meta needs --inet CKPT, an existing INET checkpoint (qweb train-inet)")
+        trainer_cls, extra = MetaTrainer, (args.inet,)
+    trainer = trainer_cls(
         args.task,
+        *extra,
         model_cfg,
         dqn_cfg,
         reward_cfg,
@@ -127,6 +139,8 @@ def run_train(args: argparse.Namespace) -> int:
         f"{ev.get('episodes', 0)} held-out seeds: success {ev.get('success_rate', float('nan')):.3f}, "
         f"mean reward {ev.get('mean_reward', float('nan')):.3f}"
     )
+    if "meta" in ev:
+        print(f"on INET-generated tasks: success {ev['meta']['success_rate']:.3f}, mean reward {ev['meta']['mean_reward']:.3f}")
     print(f"checkpoint: {out / 'checkpoint.pt'}  curve: {out / 'learning_curve.png'}")
     return 0
 
