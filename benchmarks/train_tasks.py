@@ -1,0 +1,89 @@
+"""Train plain QWeb on MiniWoB-style tasks and evaluate each on 100 held-out episodes.
+
+Usage: python benchmarks/train_tasks.py --tasks click-button:2000 login-user:4000 [--out results]
+Each row is reproduced by:
+    qweb train --task T --steps N --out runs/T --seed 0 [extra]
+    qweb eval --task T --policy runs/T/checkpoint.pt --episodes 100 --seed 10000000 --json
+Results are appended to results/qweb_tasks.json and rewritten into results/qweb_tasks.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from trainers.bench import machine
+from trainers.cli import main as qweb
+
+PAPER_QWEB = {
+    "click-button": 100, "click-collapsible": 100, "click-dialog": 100, "click-link": 100, "click-tab": 100,
+    "enter-text-dynamic": 100, "enter-password": 100, "login-user": 100, "navigate-tree": 100, "enter-date": 100,
+    "choose-list": 26, "click-pie": 100, "social-media-all": 100,
+}
+EVAL_SEED = 10_000_000
+
+
+def run_row(task: str, steps: int, extra: list[str], runs: Path) -> dict:
+    out = runs / task
+    start = time.perf_counter()
+    argv = ["train", "--task", task, "--steps", str(steps), "--out", str(out), "--seed", "0", "--no-progress", *extra]
+    if (out / "checkpoint.pt").exists():
+        argv.append("--resume")
+    assert qweb(argv) == 0
+    wall = time.perf_counter() - start
+    from browser_env import make_env
+    from trainers.evaluate import make_checkpoint_policy
+    from trainers.rollout import run_episodes
+
+    env = make_env(task)
+    try:
+        ev = run_episodes(env, make_checkpoint_policy(out / "checkpoint.pt"), 100, EVAL_SEED)
+    finally:
+        env.close()
+    summary = json.loads((out / "summary.json").read_text())
+    return {"task": task, "steps": steps, "extra": " ".join(extra), "success": ev["success_rate"],
+            "mean_reward": ev["mean_reward"], "train_seconds": round(wall, 1), "time": summary.get("time", {}),
+            "paper_qweb": PAPER_QWEB.get(task)}
+
+
+def write_table(rows: list[dict], out: Path) -> None:
+    lines = [
+        f"# QWeb (no demonstrations) on our task pages: greedy success on 100 held-out episodes ({machine()})",
+        "",
+        "Seeds: training from 0 upward, evaluation 10000000..10000099. Command per row: "
+        "`qweb train --task T --steps N --out runs/T --seed 0 [options]`, then "
+        "`qweb eval --task T --policy runs/T/checkpoint.pt --episodes 100 --seed 10000000 --json`.",
+        "",
+        "| task | options | env steps | train wall-clock (s) | success % | paper QWeb % |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(f"| {r['task']} | {r['extra'] or '(plain QWeb)'} | {r['steps']} | {r['train_seconds']} | "
+                     f"{100 * r['success']:.0f} | {r['paper_qweb']} |")
+    (out / "qweb_tasks.md").write_text("\n".join(lines) + "\n")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--tasks", nargs="+", required=True, help="TASK:STEPS, optionally TASK:STEPS:--shallow,...")
+    ap.add_argument("--out", default="results")
+    ap.add_argument("--runs", default="runs/tasks")
+    args = ap.parse_args()
+    out = Path(args.out)
+    out.mkdir(exist_ok=True)
+    store = out / "qweb_tasks.json"
+    rows = json.loads(store.read_text())["rows"] if store.exists() else []
+    for item in args.tasks:
+        task, steps, *rest = item.split(":")
+        extra = rest[0].split(",") if rest else []
+        row = run_row(task, int(steps), extra, Path(args.runs))
+        rows = [r for r in rows if not (r["task"] == task and r["extra"] == row["extra"])] + [row]
+        store.write_text(json.dumps({"machine": machine(), "rows": rows}, indent=1) + "\n")
+        write_table(rows, out)
+        print(json.dumps(row), flush=True)
+
+
+if __name__ == "__main__":
+    main()
