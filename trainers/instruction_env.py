@@ -148,8 +148,8 @@ def collect_pool(task: str, seeds: list[int], element_cap: int = 100) -> list[In
 
 def save_pool(path: str | Path, samples: list[InstructionSample]) -> None:
     """Write a pool as JSON."""
-    rows = [{"task": s.task, "seed": s.seed, "elements": s.elements, "fields": [list(f) for f in s.fields],
-             "goal_values": s.goal_values} for s in samples]
+    rows = [{"task": s.task, "seed": s.seed, "elements": [_plain(e) for e in s.elements],
+             "fields": [list(f) for f in s.fields], "goal_values": s.goal_values} for s in samples]
     Path(path).write_text(json.dumps({"format": POOL_FORMAT, "samples": rows}))
 
 
