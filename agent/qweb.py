@@ -24,6 +24,8 @@ class QWebConfig:
     """Size of the learned word embeddings (no pretrained vectors)."""
     hidden_dim: int = 64
     """Size of field and element encodings (the biLSTM has hidden_dim // 2 per direction)."""
+    min_word_count: int = 1
+    """Sightings before a word gets its own embedding (1: at once); rarer words stay <unk>."""
     shallow: bool = False
     """Add the shallow encodings and their gates (equations 2 and 3)."""
     max_fields: int = 8

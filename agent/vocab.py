@@ -36,19 +36,29 @@ class Vocabulary:
     """A growable word-to-id table with ``<pad>`` (id 0) and ``<unk>`` (id 1).
 
     Unseen words get the next free id while growing is allowed (``grow=True``, not frozen and
-    fewer than ``max_size`` words); otherwise they map to ``<unk>``.
+    fewer than ``max_size`` words) and once they have been seen ``min_count`` times; until
+    then, and otherwise, they map to ``<unk>``. A ``min_count`` above 1 keeps one-off words (a
+    random password typed in one episode) on ``<unk>`` in training as they will be at test
+    time, instead of giving each an untrained embedding that is noise.
 
     Args:
         max_size: most words the table holds, the two special tokens included.
+        min_count: sightings (token occurrences while growing) before a word gets its own id.
     """
 
-    def __init__(self, max_size: int = 20000) -> None:
+    MAX_PENDING = 200_000
+
+    def __init__(self, max_size: int = 20000, min_count: int = 1) -> None:
         if max_size < 2:
             raise ValueError(f"max_size must be at least 2, got {max_size}")
+        if min_count < 1:
+            raise ValueError(f"min_count must be at least 1, got {min_count}")
         self.max_size = max_size
+        self.min_count = min_count
         self.frozen = False
         self._words: list[str] = [PAD, UNK]
         self._index: dict[str, int] = {PAD: PAD_ID, UNK: UNK_ID}
+        self._pending: dict[str, int] = {}
 
     def __len__(self) -> int:
         return len(self._words)
@@ -73,12 +83,18 @@ class Vocabulary:
         for tok in tokens:
             i = index.get(tok)
             if i is None:
+                i = UNK_ID
                 if grow and not self.frozen and len(self._words) < self.max_size:
-                    i = len(self._words)
-                    self._words.append(tok)
-                    index[tok] = i
-                else:
-                    i = UNK_ID
+                    seen = self._pending.get(tok, 0) + 1
+                    if seen >= self.min_count:
+                        self._pending.pop(tok, None)
+                        i = len(self._words)
+                        self._words.append(tok)
+                        index[tok] = i
+                    else:
+                        if len(self._pending) >= self.MAX_PENDING:
+                            self._pending.clear()  # bounded memory: forget the rare ones
+                        self._pending[tok] = seen
             out.append(i)
         return out
 
@@ -92,7 +108,8 @@ class Vocabulary:
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-able description that :meth:`from_dict` restores exactly."""
-        return {"max_size": self.max_size, "frozen": self.frozen, "words": list(self._words)}
+        return {"max_size": self.max_size, "frozen": self.frozen, "words": list(self._words),
+                "min_count": self.min_count, "pending": dict(self._pending)}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Vocabulary:
@@ -104,7 +121,8 @@ class Vocabulary:
         words = list(d["words"])
         if words[:2] != [PAD, UNK] or len(set(words)) != len(words):
             raise ValueError("not a vocabulary: special tokens misplaced or repeated words")
-        vocab = cls(int(d["max_size"]))
+        vocab = cls(int(d["max_size"]), int(d.get("min_count", 1)))
+        vocab._pending = {str(k): int(v) for k, v in d.get("pending", {}).items()}
         if len(words) > vocab.max_size:
             raise ValueError(f"{len(words)} words exceed max_size {vocab.max_size}")
         vocab._words = words

@@ -205,7 +205,7 @@ class Trainer:
         # (the threads fight each other and Chromium), so the default is 1.
         torch.set_num_threads(dqn.torch_threads)
         self.gen, self.np_rng = seed_everything(dqn.seed)
-        self.vocab = Vocabulary(max_size=model_config.vocab_size)
+        self.vocab = Vocabulary(max_size=model_config.vocab_size, min_count=model_config.min_word_count)
         self.model = QWeb(model_config)
         self.target = QWeb(model_config)
         self.target.load_state_dict(self.model.state_dict())

@@ -73,3 +73,15 @@ def test_from_dict_refuses_corrupt() -> None:
         Vocabulary.from_dict({"max_size": 10, "words": ["<pad>", "<unk>", "a", "a"]})
     with pytest.raises(ValueError):
         Vocabulary.from_dict({"max_size": 3, "words": ["<pad>", "<unk>", "a", "b"]})
+
+
+def test_min_count_keeps_one_off_words_on_unk_and_round_trips():
+    from agent.vocab import UNK_ID, Vocabulary
+
+    vocab = Vocabulary(max_size=100, min_count=3)
+    assert vocab.ids(["pw1"], grow=True) == [UNK_ID]
+    assert vocab.ids(["pw1"], grow=True) == [UNK_ID]
+    restored = Vocabulary.from_dict(vocab.to_dict())
+    (third,) = restored.ids(["pw1"], grow=True)
+    assert third != UNK_ID and restored.ids(["pw1"], grow=False) == [third]
+    assert restored.ids(["other"], grow=True) == [UNK_ID]
