@@ -21,7 +21,6 @@ fi
 
 PY=${PYTHON:-python3}
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
-.venv/bin/python -m pip install -q --upgrade pip
 # The CPU build first, so the torch range in pyproject installs nothing more.
 .venv/bin/python -c "import torch" 2>/dev/null || .venv/bin/python -m pip install -q torch==2.13.0
 # The miniwob extra brings the official MiniWoB++ pages (pure-Python wheels, ~50 MB).
