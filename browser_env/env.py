@@ -346,6 +346,17 @@ class WebEnv(gym.Env):
             raise RuntimeError(f"{self.task.name}: oracle chose an element outside the observed tree (ref {a['ref']})")
         return {"element": refs.index(a["ref"]), "kind": 0 if a["kind"] == "click" else 1, "field": max(0, a["field"])}
 
+    def set_instruction_fields(self, fields: list[tuple[str, str]] | list[list[str]]) -> None:
+        """Replace the instruction the agent sees and types from, for the rest of the episode.
+
+        For instructions that do not come from the page (MetaQWeb's generated instructions,
+        RRND's knowledge-source values): type actions then type these values and the next
+        observations show them. The page's own goal and reward are unchanged.
+        """
+        if self._done or self._obs is None:
+            raise RuntimeError("set_instruction_fields() needs a running episode; call reset() first")
+        self._fields = [[str(k), str(v)] for k, v in fields]
+
     def snapshot_html(self) -> str:
         """The current page as HTML with live state in ``data-qweb-*`` attributes."""
         return self._call("snapshot", self._opts)

@@ -82,13 +82,8 @@ def task_knowledge(task: str) -> dict[str, tuple[str, ...]]:
 
 
 def set_typed_fields(env: Any, fields: list[tuple[str, str]]) -> None:
-    """Make the env's type action type these field values (and show them as the instruction).
-
-    ``WebEnv`` types ``fields[f]`` of its current instruction; RRND and the meta-trainer's
-    generated instructions replace that list. It is the env's private ``_fields``: no public
-    setter exists yet (see the report to the lead).
-    """
-    env.unwrapped._fields = [[str(k), str(v)] for k, v in fields]
+    """Make the env's type action type these field values (and show them as the instruction)."""
+    env.unwrapped.set_instruction_fields(fields)
 
 
 def is_submit(el: dict[str, Any]) -> bool:
