@@ -191,7 +191,10 @@
         for (const i of options.goal_subset) {
           if (!(i >= 0 && i < ep.goal.length)) throw new Error('goal_subset index ' + i + ' out of range');
         }
-        ep.subset = options.goal_subset.slice();
+        // A sub-goal is work still to do: items that already hold are dropped, and a
+        // sub-goal with nothing left falls back to the whole goal.
+        ep.subset = options.goal_subset.filter(function (i) { return !checkItem(ep.goal[i]); });
+        if (ep.subset.length === 0) ep.subset = null;
       }
       return QWEB.describe();
     },

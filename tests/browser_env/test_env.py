@@ -175,3 +175,13 @@ def test_render_gives_an_rgb_array():
     finally:
         env.close()
         env.close()  # safe twice
+
+
+def test_goal_subset_of_items_that_already_hold_falls_back_to_the_whole_goal(envs):
+    env = envs("social-media-all")
+    _, info = env.reset(seed=3)
+    held = [i for i, ok in enumerate(info["satisfied"]) if ok]
+    assert held, "social-media-all starts with the 'stays off' items holding"
+    _, info = env.reset(seed=3, options={"goal_subset": held})
+    obs, r, term, _, info = env.step({"element": 0, "kind": 0, "field": 0})
+    assert not term and r == -0.1  # not a free success
