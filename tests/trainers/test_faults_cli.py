@@ -63,3 +63,56 @@ def test_resume_without_a_run_is_refused(tmp_path):
     r = subprocess.run([*TRAIN, "--steps", "10", "--out", str(tmp_path / "none"), "--resume"],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "holds no checkpoint.pt" in r.stderr
+
+
+def _chromium_under(pid: int) -> list[int]:
+    """Main Chromium processes (with our marker) descended from ``pid``."""
+    from pathlib import Path
+
+    parent, marked = {}, []
+    for proc in Path("/proc").iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            stat = (proc / "stat").read_text()
+            cmd = (proc / "cmdline").read_bytes()
+        except OSError:
+            continue
+        parent[int(proc.name)] = int(stat.rsplit(")", 1)[1].split()[1])
+        if b"--qweb-instance=" in cmd:
+            marked.append(int(proc.name))
+    def descends(p: int) -> bool:
+        while p in parent and p > 1:
+            if p == pid:
+                return True
+            p = parent[p]
+        return False
+    return [p for p in marked if descends(p)]
+
+
+def test_browser_killed_during_training_is_relaunched_and_training_finishes(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.Popen([*TRAIN, "--steps", "400", "--out", str(out)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        deadline = time.time() + 120
+        while True:
+            metrics = out / "metrics.jsonl"
+            if metrics.exists() and any(json.loads(x)["global_step"] >= 100 for x in metrics.read_text().splitlines()):
+                break
+            assert proc.poll() is None and time.time() < deadline
+            time.sleep(0.2)
+        victims = _chromium_under(proc.pid)
+        assert victims, "could not find the trainer's Chromium"
+        os.kill(victims[0], signal.SIGKILL)
+        _, err = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+    assert proc.returncode == 0, err
+    assert "relaunch" in err or "browser died" in err  # the env noticed
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["global_step"] == 400
+    steps = [json.loads(line)["global_step"] for line in (out / "metrics.jsonl").read_text().splitlines()]
+    assert steps == sorted(steps) and steps[-1] == 400  # counters intact, no restart
