@@ -43,6 +43,9 @@ def run_row(task: str, steps: int, extra: list[str], runs: Path) -> dict:
     finally:
         env.close()
     summary = json.loads((out / "summary.json").read_text())
+    # Wall-clock of the whole run, resumed parts included, as the trainer logged it.
+    lines = [json.loads(x) for x in (out / "metrics.jsonl").read_text().splitlines() if x.strip()]
+    wall = max((x.get("time/wall_seconds") or 0) for x in lines) if lines else wall
     return {"task": task, "steps": steps, "extra": " ".join(extra), "success": ev["success_rate"],
             "mean_reward": ev["mean_reward"], "train_seconds": round(wall, 1), "time": summary.get("time", {}),
             "paper_qweb": PAPER_QWEB.get(task)}
