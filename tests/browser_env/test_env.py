@@ -119,13 +119,14 @@ def test_action_on_a_removed_element_is_invalid(make_fixture_env):
     assert "no longer in the page" in info["invalid_action"] and not term
 
 
-@pytest.mark.parametrize("link", ["away", "popup"])
+@pytest.mark.parametrize("link", ["away", "popup", "opener"])
 def test_leaving_the_page_fails_the_episode(make_fixture_env, link):
     env = make_fixture_env("leaves.html")
     obs, _ = env.reset(seed=0)
     ref = next(e["ref"] for e in obs["elements"] if e["id"] == link)
     _, r, term, trunc, info = env.step(WebAction(ActionKind.CLICK, ref))
     assert term and r == -1.0 and not info["success"] and info["navigated"]
+    assert len(env._session.context.pages) == 1  # no window escaped the environment
     # The next reset loads the task page again and the episode works.
     env.reset(seed=1)
     result = run_episodes(env, OraclePolicy(), 1, seed=1)
