@@ -77,18 +77,82 @@ def bench_vector(task: str, seconds: float, num_envs: int, seed: int = 0) -> dic
     }
 
 
+def bench_official(name: str, seconds: float, seed: int = 0) -> dict:
+    """The official MiniWoB++ gymnasium env (Selenium + chromedriver), random clicks and typing."""
+    os.environ.setdefault("SE_OFFLINE", "true")  # Selenium Manager must not reach out
+    os.environ.setdefault("SE_AVOID_STATS", "true")
+    import gymnasium
+    import miniwob
+    import numpy as np
+    from miniwob.action import ActionTypes
+
+    gymnasium.register_envs(miniwob)
+    env = gymnasium.make(f"miniwob/{name}-v1")
+    rng = np.random.default_rng(seed)
+    try:
+        obs, _ = env.reset(seed=seed)
+        steps = episodes = 0
+        start = time.perf_counter()
+        while time.perf_counter() - start < seconds:
+            refs = [int(e["ref"]) for e in obs["dom_elements"]] or [1]
+            ref = int(rng.choice(refs))
+            if obs["fields"] and rng.random() < 0.5:
+                action = env.unwrapped.create_action(
+                    ActionTypes.FOCUS_ELEMENT_AND_TYPE_FIELD, ref=ref, field=int(rng.integers(len(obs["fields"])))
+                )
+            else:
+                action = env.unwrapped.create_action(ActionTypes.CLICK_ELEMENT, ref=ref)
+            obs, _, terminated, truncated, _ = env.step(action)
+            steps += 1
+            if terminated or truncated:
+                episodes += 1
+                obs, _ = env.reset(seed=seed + episodes)
+        elapsed = time.perf_counter() - start
+    finally:
+        env.close()
+    return {"task": f"miniwob/{name}-v1 (official, Selenium)", "seconds": round(elapsed, 3), "steps": steps,
+            "episodes": episodes, "steps_per_second": round(steps / elapsed, 1),
+            "episodes_per_second": round(episodes / elapsed, 2), "machine": machine()}
+
+
+def bench_vs_official(task: str, seconds: float, num_envs: int = 1, seed: int = 0, rounds: int = 2) -> dict:
+    """Ours and the official env on the same task, alternating, in one run; with the ratio."""
+    from browser_env import bundled_tasks
+
+    name = task.removeprefix("miniwob:")
+    ours_task = task if task in bundled_tasks() or task.startswith("miniwob:") else f"miniwob:{name}"
+    share = seconds / (2 * rounds)
+    ours, theirs = [], []
+    for r in range(rounds):
+        ours.append(bench_vector(ours_task, share, num_envs, seed + r) if num_envs > 1 else bench_env(ours_task, share, seed + r))
+        theirs.append(bench_official(name, share, seed + r))
+    ours_sps = sum(x["steps"] for x in ours) / sum(x["seconds"] for x in ours)
+    theirs_sps = sum(x["steps"] for x in theirs) / sum(x["seconds"] for x in theirs)
+    return {"task": task, "ours_task": ours_task, "num_envs": num_envs, "steps_per_second": round(ours_sps, 1),
+            "official_steps_per_second": round(theirs_sps, 1), "ratio": round(ours_sps / theirs_sps, 1),
+            "rounds": rounds, "machine": machine()}
+
+
 def add_bench_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``qweb bench``."""
     p.add_argument("--task", required=True)
     p.add_argument("--seconds", type=float, default=10.0)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--num-envs", type=int, default=1, help="pages stepped together in one browser")
+    p.add_argument("--vs-official", action="store_true",
+                   help="also run the official MiniWoB++ env (Selenium; needs the miniwob extra) on the same task, alternating")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
 def run_bench(args: argparse.Namespace) -> int:
     """Run the benchmark and print the result."""
-    if args.num_envs > 1:
+    if args.vs_official:
+        r = bench_vs_official(args.task, args.seconds, args.num_envs, args.seed)
+        if not args.json:
+            print(f"{r['task']}: ours {r['steps_per_second']} steps/s ({r['num_envs']} env(s)), official "
+                  f"{r['official_steps_per_second']} steps/s: {r['ratio']}x ({r['machine']})")
+            return 0
+    elif args.num_envs > 1:
         r = bench_vector(args.task, args.seconds, args.num_envs, args.seed)
     else:
         r = bench_env(args.task, args.seconds, args.seed)
