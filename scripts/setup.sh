@@ -12,11 +12,12 @@ have_browser() {
   return 1
 }
 
-if ! have_browser; then
-  echo "setup: no Chromium found; installing Debian's chromium package" >&2
+# chromium-driver is for `qweb bench --vs-official` (the official env drives Chromium through Selenium).
+if ! have_browser || ! command -v chromedriver >/dev/null 2>&1; then
+  echo "setup: installing Debian's chromium and chromium-driver packages" >&2
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
   $SUDO apt-get update -q
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q chromium fonts-dejavu-core
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q chromium chromium-driver fonts-dejavu-core
 fi
 
 PY=${PYTHON:-python3}
