@@ -156,6 +156,7 @@ def check_compatible(
     task: str | None = None,
     configs: dict[str, dict[str, Any]] | None = None,
     vocab: dict[str, Any] | None = None,
+    defaults: dict[str, dict[str, Any]] | None = None,
 ) -> None:
     """Refuse a checkpoint whose task, configs or vocabulary differ from what is expected.
 
@@ -164,6 +165,8 @@ def check_compatible(
         task: expected task name.
         configs: expected configs by name; every field must match.
         vocab: expected ``Vocabulary.to_dict()``.
+        defaults: per config, the default of every field; a field the checkpoint lacks (it was
+            written before the field existed) counts as its default.
 
     Raises:
         CheckpointError: naming the first differences.
@@ -174,6 +177,9 @@ def check_compatible(
         saved = ckpt.configs.get(name)
         if saved is None:
             raise CheckpointError(f"checkpoint has no {name} config")
+        known = (defaults or {}).get(name, {})
+        # A field added after the checkpoint was written compares as its default value.
+        saved = {**{k: v for k, v in known.items() if k not in saved}, **saved}
         diffs = [
             f"{k}: checkpoint {saved.get(k, '<missing>')!r} vs {expected.get(k, '<missing>')!r}"
             for k in sorted(set(saved) | set(expected))

@@ -257,7 +257,13 @@ class Trainer:
 
     def _restore(self) -> None:
         ckpt = load_checkpoint(self.out / CHECKPOINT_NAME)
-        check_compatible(ckpt, task=self.task, configs=self.configs())
+        defaults = {
+            "model": dataclasses.asdict(type(self.model_config)()),
+            "dqn": dataclasses.asdict(type(self.dqn)()),
+            "reward": dataclasses.asdict(type(self.reward)()),
+            "curriculum": dataclasses.asdict(type(self.curriculum)()),
+        }
+        check_compatible(ckpt, task=self.task, configs=self.configs(), defaults=defaults)
         try:
             self.rb.load(self.out / REPLAY_NAME, obs_cls=EncodedObs)
         except ReplayFormatError as exc:
