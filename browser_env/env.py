@@ -158,7 +158,13 @@ class WebEnv(gym.Env):
         dog = watchdog()
         dog.arm(self.call_timeout + 1)
         try:
-            page.goto(self._url, wait_until="load", timeout=self.call_timeout * 1000)
+            try:
+                page.goto(self._url, wait_until="load", timeout=self.call_timeout * 1000)
+            except PlaywrightError as exc:
+                # A navigation the page started (a link it followed) can abort ours; go again.
+                if "ERR_ABORTED" not in str(exc) or watchdog().fired:
+                    raise
+                page.goto(self._url, wait_until="load", timeout=self.call_timeout * 1000)
         except PlaywrightError as exc:
             dog.disarm()
             err = self._failure(exc, page)
