@@ -156,15 +156,9 @@ def add_record_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _record_policy(spec: str) -> object:
-    from trainers.rollout import OraclePolicy, RandomPolicy
+    from trainers.cli import make_policy  # one parser of --policy for eval and record
 
-    if spec == "oracle":
-        return OraclePolicy()
-    if spec == "random":
-        return RandomPolicy()
-    if not os.path.exists(spec):
-        raise ValueError(f"--policy must be oracle, random or an existing checkpoint file; {spec!r} is none of these")
-    return make_checkpoint_policy(spec)
+    return make_policy(spec)
 
 
 def run_record(args: argparse.Namespace) -> int:
