@@ -10,7 +10,6 @@ from __future__ import annotations
 import logging
 import mimetypes
 import os
-import shutil
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from urllib.parse import unquote, urlsplit
@@ -70,9 +69,8 @@ def find_chromium() -> str | None:
 
 def _playwright_chromium() -> str | None:
     cache = Path(os.environ.get("PLAYWRIGHT_BROWSERS_PATH", Path.home() / ".cache" / "ms-playwright"))
-    for candidate in sorted(cache.glob("chromium*/chrome-linux*/chrome")) if cache.is_dir() else []:
-        return str(candidate)
-    return shutil.which("chromium-playwright")
+    found = sorted(cache.glob("chromium*/chrome-linux*/chrome")) if cache.is_dir() else []
+    return str(found[0]) if found else None
 
 
 def _safe_path(root: Path, url: str) -> Path | None:
