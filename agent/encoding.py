@@ -20,7 +20,7 @@ from agent.vocab import Vocabulary, tokenize
 if TYPE_CHECKING:
     from agent.qweb import QWebConfig
 
-ATTRIBUTES = ("tag", "text", "value", "id", "class", "name", "type", "placeholder")
+ATTRIBUTES = ("tag", "text", "value", "id", "class", "name", "type", "placeholder", "aria_label")
 """Element attributes that are embedded and compared with the instruction (in this order)."""
 FLAGS = ("checked", "selected", "focused", "visible", "leaf")
 """Element state flags copied from the observation."""

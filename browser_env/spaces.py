@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-ELEMENT_TEXT_KEYS = ("tag", "text", "value", "id", "class", "name", "type", "placeholder")
+ELEMENT_TEXT_KEYS = ("tag", "text", "value", "id", "class", "name", "type", "placeholder", "aria_label")
 ELEMENT_FLAG_KEYS = ("checked", "selected", "focused", "visible", "leaf")
 MAX_TEXT = 1000
 

@@ -102,6 +102,7 @@ def extract_static(html: str, cap: int = 100, include_hidden: bool = False, text
             "ref": ref_of(el), "parent": parent, "depth": depth, "tag": el.tag, "text": "",
             "value": _value(el), "id": el.get("id", ""), "class": _clean(el.get("class", ""), 200),
             "name": el.get("name", ""), "type": el.get("type", ""), "placeholder": el.get("placeholder", ""),
+            "aria_label": _clean(el.get("aria-label") or el.get("title") or "", 200),
             "checked": _flag(el, "checked", "checked"), "selected": _flag(el, "selected", "selected"),
             "focused": _flag(el, "focused"), "visible": vis, "bbox": bbox, "leaf": True,
         }

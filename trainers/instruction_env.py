@@ -102,8 +102,10 @@ def goal_values(goal: list[dict[str, Any]]) -> dict[str, list[str]]:
     out: dict[str, list[str]] = {}
     for item in goal:
         key, want = item.get("field"), item.get("equals")
-        if key and isinstance(want, str) and want:
-            out.setdefault(str(key), []).append(want)
+        accepted = want if isinstance(want, list) else [want]  # a value check may accept several
+        for value in accepted:
+            if key and isinstance(value, str) and value:
+                out.setdefault(str(key), []).append(value)
     return out
 
 

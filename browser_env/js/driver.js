@@ -85,6 +85,7 @@
         id: el.id || '', class: typeof el.className === 'string' ? clean(el.className, 200) : '',
         name: el.getAttribute('name') || '', type: el.getAttribute('type') || '',
         placeholder: el.getAttribute('placeholder') || '',
+        aria_label: clean(el.getAttribute('aria-label') || el.getAttribute('title') || '', 200),
         checked: Boolean(el.checked), selected: Boolean(el.selected),
         focused: el === active, visible: vis,
         bbox: [rect.x, rect.y, rect.width, rect.height], leaf: true,

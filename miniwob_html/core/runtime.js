@@ -111,7 +111,12 @@
     if (!el) return false;
     switch (item.check) {
       case 'clicked': return el.getAttribute('data-qweb-clicked') === 'true';
-      case 'value': return normalise(el.value) === normalise(item.equals);
+      case 'value': {
+        // equals may list several accepted values (e.g. an airport's menu label or its name).
+        const want = Array.isArray(item.equals) ? item.equals : [item.equals];
+        const have = normalise(el.value);
+        return want.some(function (w) { return have === normalise(w); });
+      }
       case 'checked': return Boolean(el.checked) === Boolean(item.equals);
       case 'selected': return Boolean(el.selected) === Boolean(item.equals);
       case 'text': return normalise(el.textContent) === normalise(item.equals);

@@ -1,7 +1,8 @@
 // book-flight-form: the initial form of a flight booking site (paper section 6.1).
 // From and To are text inputs with an airport autocomplete menu, the departure
 // date is a read-only input set through a one-month calendar, Search ends the
-// episode. Instruction: from (city), to (city), date (MM/DD/YYYY).
+// episode. Instruction: from, to (city or code), date (MM/DD/YYYY). A box counts as
+// filled when it holds the airport's menu label or exactly the instruction's name for it.
 (function () {
   const AIRPORTS = (window.QWEB_AIRPORTS || []).map(function (a) {
     return { code: a[0], city: a[1], region: a[2], label: a[1] + ', ' + a[2] + ' (' + a[0] + ')' };
@@ -72,6 +73,8 @@
       b.type = 'button';
       b.textContent = String(day);
       b.setAttribute('data-day', String(day));
+      // Date pickers name each day cell in full for screen readers.
+      b.setAttribute('aria-label', dateText(day));
       if (day === 1) b.style.gridColumnStart = String(first + 1);
       if (day === TODAY) b.classList.add('today');
       b.addEventListener('click', function () {
@@ -147,7 +150,7 @@
         fromMenu: popup(from.box, 'ul', 'flight-from-menu', 'menu'),
         toMenu: popup(to.box, 'ul', 'flight-to-menu', 'menu'),
         calendar: popup(dep.box, 'div', 'calendar', 'calendar'),
-        want: { from: pair[0], to: pair[1], day: day },
+        want: { from: pair[0], to: pair[1], day: day, names: null },
       };
       buildCalendar(ui.calendar, dep.input);
       from.input.addEventListener('input', function () { showMenu(from.input, ui.fromMenu); });
@@ -157,6 +160,7 @@
       const date = dateText(day);
       // Travellers name an airport by its city or by its code, as search boxes allow.
       const names = pair.map(function (a) { return rng() < 0.5 ? a.city : a.code; });
+      ui.want.names = names;
       return {
         fields: [['from', names[0]], ['to', names[1]], ['date', date]],
         utterance: 'Book the flight from ' + names[0] + ' to ' + names[1] + ' on ' + date + '.',
@@ -165,20 +169,25 @@
 
     goal: function () {
       return [
-        { selector: '#flight-from', check: 'value', equals: ui.want.from.label, field: 'from', name: 'from' },
-        { selector: '#flight-to', check: 'value', equals: ui.want.to.label, field: 'to', name: 'to' },
+        // The site resolves a box that holds the airport's menu label, or exactly the name
+        // the traveller used for it (its city or code), as booking sites do on Search.
+        { selector: '#flight-from', check: 'value', equals: [ui.want.from.label, ui.want.names[0]], field: 'from',
+          name: 'from' },
+        { selector: '#flight-to', check: 'value', equals: [ui.want.to.label, ui.want.names[1]], field: 'to',
+          name: 'to' },
         { selector: '#datepicker', check: 'value', equals: dateText(ui.want.day), field: 'date', name: 'date' },
       ];
     },
 
     // From any page state: pick the entry if the field's menu shows it, else type
-    // the city; open the calendar unless it is open, then click the day.
+    // the name (which already fills the box); open the calendar unless it is open,
+    // then click the day.
     oracleStep: function (i, item) {
       if (i === 0 || i === 1) {
         const input = i === 0 ? ui.from : ui.to;
         const menu = i === 0 ? ui.fromMenu : ui.toMenu;
         if (isOpen(menu)) {
-          for (const li of menu.children) if (li.textContent === item.equals) return { kind: 'click', element: li };
+          for (const li of menu.children) if (li.textContent === item.equals[0]) return { kind: 'click', element: li };
         }
         return { kind: 'type', element: input, field: i === 0 ? 'from' : 'to' };
       }
