@@ -18,7 +18,7 @@ from qweb_obs import buttons
 from agent import QWeb, QWebConfig, Vocabulary, collate, encode_observation, select_actions
 
 CONFIG = QWebConfig(vocab_size=2000, embedding_dim=32, hidden_dim=64, shallow=True)
-SEED = 3
+SEED = 0
 
 
 def random_words(rng: random.Random, n: int) -> list[str]:
