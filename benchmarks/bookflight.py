@@ -1,0 +1,132 @@
+"""QWeb variants on book-flight-form (the paper's book-flight figure), 200 held-out episodes each.
+
+Usage: python benchmarks/bookflight.py --variant se-ar --steps 20000 [--runs runs/bookflight] [--out results]
+
+Each variant is one run folder (``--resume``d when it exists, so a long run can be continued in
+pieces) and one row of results/bookflight.md; the json keeps every row. A row is reproduced by
+
+    qweb train --task book-flight-form --steps N --out runs/bookflight/V --seed 0 <flags of V>
+    qweb eval --task book-flight-form --policy runs/bookflight/V/checkpoint.pt --episodes 200 --seed 10000000 --json
+
+Every variant shares ``COMMON`` (the learner settings that made login-user learn, README);
+the variant adds the paper's parts: SE shallow encoding, AR augmented reward, CI warm-start
+curriculum, CG goal-simulation curriculum. "Steps to reach" is the first training evaluation
+(20 held-out episodes, every --eval-interval steps) at or above the target, with its wall-clock.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from trainers.bench import machine
+from trainers.cli import main as qweb
+
+TASK = "book-flight-form"
+EVAL_SEED = 10_000_000
+EVAL_EPISODES = 200
+COMMON = ["--min-word-count", "3", "--n-steps", "3", "--value-clip", "1", "--centered-heads", "--value-match",
+          "--exploration-fraction", "0.5"]
+VARIANTS = {
+    "qweb": ("QWeb", [], 0),
+    "se": ("QWeb+SE", ["--shallow"], 0),
+    "ar": ("QWeb+AR", ["--augment-reward"], 0),
+    "se-ar": ("QWeb+SE+AR", ["--shallow", "--augment-reward"], 100),
+    "se-ci": ("QWeb+SE+CI", ["--shallow", "--curriculum", "warm-start"], 72),
+    "se-cg": ("QWeb+SE+CG", ["--shallow", "--curriculum", "goal-sim"], 93),
+}
+"""Variant -> (name in the paper's figure, flags beyond COMMON, paper's success %)."""
+
+
+def first_reaching(metrics: list[dict], target: float) -> dict | None:
+    """The first training evaluation whose success is at least ``target`` (step and wall-clock)."""
+    for m in metrics:
+        if m.get("eval/success_rate") is not None and m["eval/success_rate"] >= target:
+            return {"step": m["global_step"], "wall_seconds": m.get("time/wall_seconds")}
+    return None
+
+
+def run_variant(variant: str, steps: int, runs: Path, extra: list[str]) -> dict:
+    """Train (or continue) one variant to ``steps`` env steps and evaluate it greedily."""
+    name, flags, paper = VARIANTS[variant]
+    out = runs / variant
+    argv = ["train", "--task", TASK, "--steps", str(steps), "--out", str(out), "--seed", "0", "--no-progress",
+            *COMMON, *flags, *extra]
+    if (out / "checkpoint.pt").exists():
+        argv.append("--resume")
+    if qweb(argv) != 0:
+        raise SystemExit(f"training {variant} failed")
+    from browser_env import make_env
+    from trainers.evaluate import make_checkpoint_policy
+    from trainers.rollout import run_episodes
+
+    env = make_env(TASK)
+    try:
+        ev = run_episodes(env, make_checkpoint_policy(out / "checkpoint.pt"), EVAL_EPISODES, EVAL_SEED)
+    finally:
+        env.close()
+    summary = json.loads((out / "summary.json").read_text())
+    metrics = [json.loads(x) for x in (out / "metrics.jsonl").read_text().splitlines() if x.strip()]
+    wall = max((m.get("time/wall_seconds") or 0) for m in metrics)
+    time_split = summary.get("time", {})
+    total = sum(time_split.values()) or 1.0
+    return {
+        "variant": variant, "name": name, "flags": " ".join([*COMMON, *flags, *extra]), "steps": steps,
+        "episodes": summary.get("episodes"), "success": ev["success_rate"], "mean_steps": ev["mean_steps"],
+        "train_seconds": round(wall, 1), "paper": paper,
+        "reach_99": first_reaching(metrics, 0.99), "reach_paper": first_reaching(metrics, paper / 100) if paper else None,
+        "time": time_split, "time_share": {k: round(v / total, 3) for k, v in time_split.items()},
+    }
+
+
+def write_table(rows: list[dict], out: Path) -> None:
+    """results/bookflight.md from every stored row."""
+    order = list(VARIANTS)
+    rows = sorted(rows, key=lambda r: order.index(r["variant"]))
+    lines = [
+        f"# QWeb variants on book-flight-form: greedy success on {EVAL_EPISODES} held-out episodes ({machine()})",
+        "",
+        "Reproduce a row: `python benchmarks/bookflight.py --variant V --steps N` (trains runs/bookflight/V, "
+        "resuming it if present, then evaluates seeds 10000000..10000199). Shared flags: `" + " ".join(COMMON) + "`.",
+        "",
+        "| variant | flags beyond shared | env steps | episodes | train wall-clock (s) | success % | paper % | "
+        "first eval >= 99% (step, s) | browser / encode / act / update share |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        flags = " ".join(VARIANTS[r["variant"]][1]) or "(none)"
+        reach = r.get("reach_99")
+        reach_text = f"{reach['step']}, {reach['wall_seconds']:.0f}" if reach else "not reached"
+        share = r.get("time_share", {})
+        split = " / ".join(f"{100 * share.get(k, 0):.0f}%" for k in ("env", "encode", "act", "update"))
+        lines.append(f"| {r['name']} | {flags} | {r['steps']} | {r['episodes']} | {r['train_seconds']} | "
+                     f"{100 * r['success']:.1f} | {r['paper']} | {reach_text} | {split} |")
+    lines += ["", "Time shares are of the run's timed wall-clock (browser steps and resets, observation encoding, "
+              "action selection, network updates; checkpoints and evaluations make up the rest)."]
+    (out / "bookflight.md").write_text("\n".join(lines) + "\n")
+
+
+def main() -> None:
+    """Run one variant and rewrite the results table."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--variant", choices=list(VARIANTS), required=True)
+    ap.add_argument("--steps", type=int, required=True, help="env steps in total (a resumed run continues to this)")
+    ap.add_argument("--runs", default="runs/bookflight")
+    ap.add_argument("--out", default="results")
+    ap.add_argument("--extra", default="", help="more qweb train flags, comma-separated (recorded in the row)")
+    args = ap.parse_args()
+    out = Path(args.out)
+    out.mkdir(exist_ok=True)
+    extra = [x for x in args.extra.split(",") if x]
+    row = run_variant(args.variant, args.steps, Path(args.runs), extra)
+    store = out / "bookflight.json"
+    rows = json.loads(store.read_text())["rows"] if store.exists() else []
+    rows = [r for r in rows if r["variant"] != row["variant"]] + [row]
+    store.write_text(json.dumps({"machine": machine(), "rows": rows}, indent=1) + "\n")
+    write_table(rows, out)
+    print(json.dumps(row), flush=True)
+
+
+if __name__ == "__main__":
+    main()
