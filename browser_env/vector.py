@@ -4,7 +4,11 @@
 action at once and waits for all answers together, so the pages' renderers work in
 parallel while Python waits once. Sub-environments reset automatically on the step
 after their episode ends (gymnasium's ``AutoresetMode.NEXT_STEP``); the action given to a
-resetting sub-environment that step is ignored.
+resetting sub-environment that step is ignored. A caller that picks each episode's seed and
+options itself (the DQN trainer) resets the ended ones explicitly instead, with gymnasium's
+``options={"reset_mask": mask}`` (as ``SyncVectorEnv`` takes it): only the masked
+sub-environments reset, with their entry of the seed list and the other options, and
+nothing autoresets on the next step.
 """
 
 from __future__ import annotations
@@ -46,7 +50,7 @@ class WebVectorEnv(gym.vector.VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
         self._needs_reset = np.ones(num_envs, dtype=bool)
-        self._seeds: list[int | None] = [None] * num_envs
+        self._last_obs: list[dict | None] = [None] * num_envs
 
     # ------------------------------------------------------------- batching --
     def _call_all(self, envs: list[WebEnv], calls: list[tuple[str, list]]) -> list[tuple[Any, Exception | None]]:
@@ -91,20 +95,40 @@ class WebVectorEnv(gym.vector.VectorEnv):
         return done
 
     # ------------------------------------------------------------------ gym --
-    def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None) -> tuple[dict, dict]:
-        """Reset every sub-environment; an int seed gives sub-env i the seed ``seed + i``."""
+    def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        """Reset every sub-environment, or those of ``options["reset_mask"]``.
+
+        Args:
+            seed: None, an int (sub-env i gets ``seed + i``) or one seed per sub-env.
+            options: reset options of every reset sub-env; ``reset_mask`` (a bool array of shape
+                ``(num_envs,)``) resets only the sub-envs it marks; the others keep their state
+                and their last observation.
+
+        Returns:
+            The batched observations of all sub-envs, and the infos of the reset ones.
+        """
         if seed is None:
             seeds: list[int | None] = [None] * self.num_envs
         elif isinstance(seed, int):
             seeds = [seed + i for i in range(self.num_envs)]
         else:
             seeds = list(seed)
-        results = self._reset_some(list(range(self.num_envs)), seeds, options)
-        self._needs_reset[:] = False
+        if len(seeds) != self.num_envs:
+            raise ValueError(f"expected {self.num_envs} seeds, got {len(seeds)}")
+        options = dict(options or {})
+        mask = np.asarray(options.pop("reset_mask", np.ones(self.num_envs, dtype=bool)))
+        if mask.shape != (self.num_envs,) or mask.dtype != np.bool_ or not mask.any():
+            raise ValueError(f"reset_mask must be a bool array of shape ({self.num_envs},) with a True entry")
+        which = [int(i) for i in np.flatnonzero(mask)]
+        if any(self._last_obs[i] is None for i in range(self.num_envs) if not mask[i]):
+            raise ValueError("reset_mask: every sub-environment needs a first reset")
+        results = self._reset_some(which, [seeds[i] for i in which], options or None)
         infos: dict = {}
-        for i in range(self.num_envs):
+        for i in which:
+            self._last_obs[i] = results[i][0]
+            self._needs_reset[i] = False
             infos = self._add_info(infos, results[i][1], i)
-        return self._batch([results[i][0] for i in range(self.num_envs)]), infos
+        return self._batch(list(self._last_obs)), infos
 
     def step(self, actions: Any) -> tuple[dict, np.ndarray, np.ndarray, np.ndarray, dict]:
         """Step every sub-environment; those whose episode ended last step reset instead."""
@@ -127,6 +151,7 @@ class WebVectorEnv(gym.vector.VectorEnv):
         for i in range(self.num_envs):
             o, r, te, tr, info = results[i]
             obs.append(o)
+            self._last_obs[i] = o
             rewards[i], terminated[i], truncated[i] = r, te, tr
             infos = self._add_info(infos, info, i)
         self._needs_reset = terminated | truncated

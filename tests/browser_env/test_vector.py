@@ -46,3 +46,20 @@ def test_vector_matches_single_envs_on_the_same_seeds():
     finally:
         venv.close()
         single.close()
+
+
+def test_reset_mask_resets_only_the_marked_pages_and_replaces_their_autoreset():
+    venv = WebVectorEnv("click-test", 2)
+    try:
+        venv.reset(seed=[5, 6])
+        _, rewards, term, _, _ = venv.step(venv.oracle_actions())
+        assert term.all() and venv.resetting().all()  # both would autoreset on the next step
+        obs, info = venv.reset(seed=[9, None], options={"reset_mask": np.array([True, False])})
+        assert info["seed"][0] == 9 and info["_seed"].tolist() == [True, False]
+        assert venv.resetting().tolist() == [False, True]
+        _, rewards, term, _, info = venv.step([venv.oracle_actions()[0], {"element": 0, "kind": 0, "field": 0}])
+        assert rewards.tolist() == [1.0, 0.0] and term.tolist() == [True, False]  # a real step, then an autoreset
+        with pytest.raises(ValueError, match="reset_mask"):
+            venv.reset(options={"reset_mask": np.zeros(2, dtype=bool)})
+    finally:
+        venv.close()
