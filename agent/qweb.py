@@ -6,6 +6,7 @@ Shapes: B batch, N elements, F fields, A attributes, T tokens, d embedding_dim, 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import torch
 import torch.nn.functional as F
@@ -51,6 +52,46 @@ class QWebConfig:
 
 
 @dataclass
+class BatchInputs:
+    """What the network derives from a batch without its weights.
+
+    ``QWeb.prepare`` computes it; networks of one config (online and target) can share it for
+    the same batch, and ``forward`` computes it itself when not given. Words are looked up in
+    one embedding call (one dense gradient of the table instead of four): the non-padding
+    field tokens (Kf), then the non-padding element tokens (K), then the overlap words (M).
+
+    Attributes:
+        word_ids: (Kf + K + M,) token ids to look up.
+        field_rows: (Kf,) flat index ``b * 2F + j`` of each field token's key (j < F) or value (j >= F).
+        field_weights: (Kf,) its weight: 1 / the key's (or value's) non-padding tokens.
+        element_rows: (K,) flat element index ``b * N + i`` of each element token.
+        element_weights: (K,) its weight: 1 / its attribute's tokens / the element's non-empty attributes.
+        reverse: (B * N,) flat index reversing each tree within its own length, padding kept
+            last; the permutation is its own inverse.
+        shallow_element: (B, N, 2S) shallow element features with sibling means, or None.
+        shallow_field: (B, F, 2S) shallow field features with sibling means, or None.
+    """
+
+    word_ids: torch.Tensor
+    field_rows: torch.Tensor
+    field_weights: torch.Tensor
+    element_rows: torch.Tensor
+    element_weights: torch.Tensor
+    reverse: torch.Tensor
+    shallow_element: torch.Tensor | None
+    shallow_field: torch.Tensor | None
+
+
+class _Words(NamedTuple):
+    """Word vectors of one batch from a single embedding lookup."""
+
+    keys: torch.Tensor  # (B, F, d) mean embedding of each field key
+    values: torch.Tensor  # (B, F, d) mean embedding of each field value
+    elements: torch.Tensor  # (B, N, d) element embedding
+    overlap: torch.Tensor  # (M, d) overlap word embeddings, unweighted
+
+
+@dataclass
 class QOutput:
     """Q values of the atomic actions (section 3) and which actions are allowed.
 
@@ -71,15 +112,6 @@ class QOutput:
     element_mask: torch.Tensor
     kind_mask: torch.Tensor
     field_mask: torch.Tensor
-
-
-def _mean_embedding(weight: torch.Tensor, tokens: torch.Tensor) -> torch.Tensor:
-    """Mean word embedding of each row of ``tokens`` (..., T), 0 for all-padding rows -> (..., d)."""
-    nonpad = (tokens != 0).float()  # (..., T)
-    w = nonpad / nonpad.sum(-1, keepdim=True).clamp(min=1.0)
-    flat = tokens.reshape(-1, tokens.shape[-1])
-    out = F.embedding_bag(flat, weight, per_sample_weights=w.reshape(flat.shape), mode="sum")
-    return out.reshape(*tokens.shape[:-1], weight.shape[1])
 
 
 def _masked_mean(values: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
@@ -130,54 +162,83 @@ class QWeb(nn.Module):
             self.gate_u = nn.Parameter(torch.zeros(()))  # equation 2
             self.gate_v = nn.Parameter(torch.zeros(()))  # equation 3
 
-    def encode_fields(self, batch: ObsBatch) -> torch.Tensor:
-        """E^f(i) = ReLU(FC([E_K(i), E_V(i)])) -> (B, F, h)."""
-        w = self.embedding.weight
-        keys = _mean_embedding(w, batch.key_tokens)  # (B, F, d)
-        values = _mean_embedding(w, batch.value_tokens)  # (B, F, d)
-        return F.relu(self.field_fc(torch.cat([keys, values], -1)))  # (B, F, h)
-
-    def encode_elements(self, batch: ObsBatch, fields: torch.Tensor) -> torch.Tensor:
-        """DOM tree encoding: [E_C, element embedding, flags] -> biLSTM -> FC + tanh -> (B, N, h)."""
+    def prepare(self, batch: ObsBatch) -> BatchInputs:
+        """The weight-free part of the forward pass for ``batch`` (see ``BatchInputs``)."""
         b, n = batch.element_valid.shape
-        w = self.embedding.weight
-        # Element embedding: mean over non-empty attributes of the mean word embedding.
-        tokens = batch.element_tokens  # (B, N, A, T)
-        nonpad = (tokens != 0).float()
-        per_attr = nonpad.sum(-1, keepdim=True)  # (B, N, A, 1)
-        n_attr = (per_attr > 0).float().sum(-2, keepdim=True)  # (B, N, 1, 1)
-        tw = nonpad / per_attr.clamp(min=1.0) / n_attr.clamp(min=1.0)  # (B, N, A, T)
+        dev = batch.element_tokens.device
+        # Field words: keys then values, mean over each one's non-padding tokens.
+        field_tokens = torch.cat([batch.key_tokens, batch.value_tokens], 1).flatten(0, 1)  # (B * 2F, T)
+        f_row, f_col = (field_tokens != 0).nonzero(as_tuple=True)  # (Kf,) each
+        f_count = (field_tokens != 0).sum(-1)  # (B * 2F,)
+        # Element words: mean over an attribute's tokens, then over the non-empty attributes.
         # Only the non-padding tokens (most attributes are empty): far cheaper backward.
+        tokens = batch.element_tokens  # (B, N, A, T)
+        per_attr = (tokens != 0).sum(-1).reshape(b * n, -1)  # (B * N, A)
+        n_attr = (per_attr > 0).sum(-1)  # (B * N,)
         flat = tokens.reshape(b * n, -1)  # (B * N, A * T)
-        row, col = (flat != 0).nonzero(as_tuple=True)  # (K,) each
-        words = F.embedding(flat[row, col], w) * tw.reshape(b * n, -1)[row, col, None]  # (K, d)
-        elem = w.new_zeros(b * n, w.shape[1]).index_add(0, row, words).reshape(b, n, -1)
+        e_row, e_col = (flat != 0).nonzero(as_tuple=True)  # (K,) each
+        e_weight = 1.0 / per_attr[e_row, e_col // tokens.shape[3]].float() / n_attr[e_row].float()
+        lengths = batch.element_valid.sum(1, keepdim=True)  # (B, 1)
+        pos = torch.arange(n, device=dev).expand(b, n)
+        rev = torch.where(pos < lengths, lengths - 1 - pos, pos)  # (B, N)
+        # A flat index_select: gather with an expanded index is several times slower on CPU.
+        reverse = (rev + torch.arange(b, device=dev)[:, None] * n).reshape(-1)  # (B * N,)
+        sh_el, sh_f = self._shallow_features(batch) if self.config.shallow else (None, None)
+        return BatchInputs(
+            word_ids=torch.cat([field_tokens[f_row, f_col], flat[e_row, e_col], batch.overlap_token]),
+            field_rows=f_row, field_weights=1.0 / f_count[f_row].float(),
+            element_rows=e_row, element_weights=e_weight,
+            reverse=reverse, shallow_element=sh_el, shallow_field=sh_f,
+        )
 
+    def _words(self, batch: ObsBatch, inputs: BatchInputs) -> _Words:
+        """Every word vector the batch needs, from one lookup in the embedding table."""
+        b, n = batch.element_valid.shape
+        nf, d = batch.field_valid.shape[1], self.config.embedding_dim
+        kf, k = inputs.field_rows.numel(), inputs.element_rows.numel()
+        vectors = F.embedding(inputs.word_ids, self.embedding.weight)  # (Kf + K + M, d)
+        field_words, element_words, overlap = vectors.split([kf, k, vectors.shape[0] - kf - k])
+        fields = vectors.new_zeros(b * 2 * nf, d).index_add(
+            0, inputs.field_rows, field_words * inputs.field_weights[:, None]).reshape(b, 2 * nf, d)
+        elements = vectors.new_zeros(b * n, d).index_add(
+            0, inputs.element_rows, element_words * inputs.element_weights[:, None]).reshape(b, n, d)
+        return _Words(keys=fields[:, :nf], values=fields[:, nf:], elements=elements, overlap=overlap)
+
+    def encode_fields(self, batch: ObsBatch, inputs: BatchInputs | None = None, words: _Words | None = None) -> torch.Tensor:
+        """E^f(i) = ReLU(FC([E_K(i), E_V(i)])) -> (B, F, h)."""
+        if words is None:
+            words = self._words(batch, self.prepare(batch) if inputs is None else inputs)
+        return F.relu(self.field_fc(torch.cat([words.keys, words.values], -1)))  # (B, F, h)
+
+    def encode_elements(self, batch: ObsBatch, fields: torch.Tensor, inputs: BatchInputs | None = None,
+                        words: _Words | None = None) -> torch.Tensor:
+        """DOM tree encoding: [E_C, element embedding, flags] -> biLSTM -> FC + tanh -> (B, N, h)."""
+        inputs = self.prepare(batch) if inputs is None else inputs
+        words = self._words(batch, inputs) if words is None else words
+        b, n = batch.element_valid.shape
         # Conditional encoding E_C(i) = sum_f p_f E(f, D(i)) with E(f, D(i)) the overlap words'
         # embeddings averaged per attribute, then over attributes (weights precomputed).
         logits = fields @ self.field_attention  # (B, F)
         logits = logits.masked_fill(~batch.field_valid, -1e9)
         p = torch.softmax(logits, -1).reshape(-1)  # (B * F,)
         coef = batch.overlap_weight * p[batch.overlap_field]  # (M,)
-        words = F.embedding(batch.overlap_token, w) * coef[:, None]  # (M, d)
-        cond = w.new_zeros(b * n, w.shape[1]).index_add(0, batch.overlap_element, words)
+        overlap = words.overlap * coef[:, None]  # (M, d)
+        cond = overlap.new_zeros(b * n, overlap.shape[1]).index_add(0, batch.overlap_element, overlap)
         cond = cond.reshape(b, n, -1)  # (B, N, d)
 
-        parts = [cond, elem, batch.element_flags]
+        parts = [cond, words.elements, batch.element_flags]
         if self.config.value_match:
             parts.append((batch.value_field >= 0).float()[..., None])  # (B, N, 1)
         x = torch.cat(parts, -1)  # (B, N, 2d + N_FLAGS [+ 1])
         # Linearised tree in document pre-order (section 4.1, "Encoding DOM Trees").
-        lengths = batch.element_valid.sum(1, keepdim=True)  # (B, 1)
-        pos = torch.arange(n, device=x.device).expand(b, n)
-        rev = torch.where(pos < lengths, lengths - 1 - pos, pos)  # (B, N), its own inverse
-        rev = rev[:, :, None].expand(b, n, self.config.hidden_dim // 2)
         fwd, _ = self.lstm_forward(x)  # (B, N, h / 2); padding comes last, so never read
-        bwd, _ = self.lstm_backward(x.gather(1, rev[:, :, :1].expand_as(x)))  # (B, N, h / 2)
-        out = torch.cat([fwd, bwd.gather(1, rev)], -1)  # (B, N, h)
+        x_rev = x.reshape(b * n, -1).index_select(0, inputs.reverse).reshape(b, n, -1)
+        bwd, _ = self.lstm_backward(x_rev)  # (B, N, h / 2), in reversed order
+        bwd = bwd.reshape(b * n, -1).index_select(0, inputs.reverse).reshape(b, n, -1)
+        out = torch.cat([fwd, bwd], -1)  # (B, N, h)
         return torch.tanh(self.element_fc(out))  # (B, N, h)
 
-    def shallow_q(self, batch: ObsBatch) -> tuple[torch.Tensor, torch.Tensor]:
+    def shallow_q(self, batch: ObsBatch, inputs: BatchInputs | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """Shallow Q values (section 4.1, "Incorporating Shallow Encodings").
 
         The shallow matrix holds word-level similarities of each (element, field) pair, with the
@@ -187,6 +248,17 @@ class QWeb(nn.Module):
         Returns:
             (B, N) Q_shallow(s, a_D) and (B, F) Q_shallow(s, a_T).
         """
+        if inputs is None or inputs.shallow_element is None:
+            element_vec, field_vec = self._shallow_features(batch)
+        else:
+            element_vec, field_vec = inputs.shallow_element, inputs.shallow_field
+        q_el = torch.tanh(self.shallow_element_fc(element_vec)).squeeze(-1)  # (B, N)
+        q_f = torch.tanh(self.shallow_field_fc(field_vec)).squeeze(-1)  # (B, F)
+        return q_el * self.shallow_element_scale, q_f * self.shallow_field_scale
+
+    @staticmethod
+    def _shallow_features(batch: ObsBatch) -> tuple[torch.Tensor, torch.Tensor]:
+        """The shallow features summed over fields (B, N, 2S) and over elements (B, F, 2S), siblings appended."""
         s = batch.shallow  # (B, N, F, S)
         b, n = batch.element_valid.shape
         own = torch.arange(n, device=s.device).expand(b, n)
@@ -195,9 +267,9 @@ class QWeb(nn.Module):
         inv_sib = 1.0 / (count.gather(1, group) - 1.0).clamp(min=1.0)  # (B, N) 1 / siblings
         # Sibling means are linear in s, so both sums are taken on the small reduced tensors.
         per_element = s.sum(2)  # (B, N, S): own features summed over fields
-        gx = group[:, :, None].expand_as(per_element)
-        total = per_element.new_zeros(b, 2 * n, s.shape[3]).scatter_add(1, gx, per_element)
-        sib_element = (total.gather(1, gx) - per_element) * inv_sib[:, :, None]  # (B, N, S)
+        flat_group = (group + torch.arange(b, device=s.device)[:, None] * 2 * n).reshape(-1)  # (B * N,)
+        total = per_element.new_zeros(b * 2 * n, s.shape[3]).index_add(0, flat_group, per_element.reshape(b * n, -1))
+        sib_element = (total.index_select(0, flat_group).reshape(b, n, -1) - per_element) * inv_sib[:, :, None]
         # Summed over elements, element i's features enter every sibling j's mean with weight
         # inv_sib[j]: coefficient sum_{j in group(i)} inv_sib[j] - inv_sib[i].
         group_inv = inv_sib.new_zeros(b, 2 * n).scatter_add(1, group, inv_sib)
@@ -205,18 +277,23 @@ class QWeb(nn.Module):
         sib_field = torch.einsum("bn,bnfs->bfs", coef, s)  # (B, F, S)
         element_vec = torch.cat([per_element, sib_element], -1)  # (B, N, 2S)
         field_vec = torch.cat([s.sum(1), sib_field], -1)  # (B, F, 2S)
-        q_el = torch.tanh(self.shallow_element_fc(element_vec)).squeeze(-1)  # (B, N)
-        q_f = torch.tanh(self.shallow_field_fc(field_vec)).squeeze(-1)  # (B, F)
-        return q_el * self.shallow_element_scale, q_f * self.shallow_field_scale
+        return element_vec, field_vec
 
-    def forward(self, batch: ObsBatch) -> QOutput:
-        """Q values for every atomic action of every observation in ``batch``."""
+    def forward(self, batch: ObsBatch, inputs: BatchInputs | None = None) -> QOutput:
+        """Q values for every atomic action of every observation in ``batch``.
+
+        Args:
+            batch: a collated batch.
+            inputs: ``self.prepare(batch)``, when already computed (by a network of the same config).
+        """
         mf = self.config.max_fields
         nf = batch.field_valid.shape[1]
         if nf > mf:
             raise ValueError(f"batch has {nf} fields > config.max_fields {mf}")
-        fields = self.encode_fields(batch)  # (B, F, h)
-        elements = self.encode_elements(batch, fields)  # (B, N, h)
+        inputs = self.prepare(batch) if inputs is None else inputs
+        words = self._words(batch, inputs)
+        fields = self.encode_fields(batch, words=words)  # (B, F, h)
+        elements = self.encode_elements(batch, fields, inputs, words)  # (B, N, h)
         fv = batch.field_valid.float()  # (B, F)
         # Context matrix M: pairwise similarity of element and field encodings.
         m = torch.einsum("bnh,bfh->bnf", elements, fields)  # (B, N, F)
@@ -230,7 +307,7 @@ class QWeb(nn.Module):
         q_kind = self.kind_q_fc(kind_in)  # (B, N, 2)
         q_field = m  # (B, N, F): Q(s, a_T | a_D) = M
         if self.config.shallow:
-            sh_el, sh_f = self.shallow_q(batch)  # (B, N), (B, F)
+            sh_el, sh_f = self.shallow_q(batch, inputs)  # (B, N), (B, F)
             gu, gv = torch.sigmoid(self.gate_u), torch.sigmoid(self.gate_v)
             q_element = q_element * (1 - gu) + sh_el * gu  # equation 2
             q_field = q_field * (1 - gv) + sh_f[:, None, :] * gv  # equation 3

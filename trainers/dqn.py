@@ -94,10 +94,12 @@ def td_update(
     batch, next_batch = collate(sample.obs), collate(sample.next_obs)
     q_taken = composite_q(model(batch), sample.actions)  # (B,)
     with torch.no_grad():
-        q_next = target(next_batch)
+        # The weight-free part of the next batch's forward pass, computed once for both nets.
+        next_inputs = target.prepare(next_batch)
+        q_next = target(next_batch, next_inputs)
         if config.double_q:
             # Double DQN: the online net picks the best composite action, the target values it.
-            next_actions = best_composite_actions(model(next_batch))  # (B, 3)
+            next_actions = best_composite_actions(model(next_batch, next_inputs))  # (B, 3)
             next_value = composite_q(q_next, next_actions)  # (B,)
         else:
             next_value = max_composite_q(q_next)  # (B,)
@@ -210,7 +212,10 @@ class Trainer:
         self.target = QWeb(model_config)
         self.target.load_state_dict(self.model.state_dict())
         self.target.requires_grad_(False)
-        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=dqn.learning_rate)
+        # The fused kernel: one pass over each tensor instead of ~10 (measured on 2 cores: 0.7 ms
+        # a step instead of 6-8 ms, most of it the 20000-row embedding table). A checkpoint
+        # written before keeps the implementation it was saved with (Adam.load_state_dict).
+        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=dqn.learning_rate, fused=True)
         self.rb = ReplayBuffer(dqn.buffer_size, seed=dqn.seed)
         # Empty at every episode end, so checkpoints (written there) need not save it.
         self.nstep = NStepAccumulator(dqn.n_steps, dqn.gamma)
