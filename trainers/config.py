@@ -61,6 +61,8 @@ class DQNConfig:
     """Softmax temperature of the behaviour policy (softmax mode)."""
     greedy: Literal["composite", "hierarchical"] = "composite"
     """Greedy action: argmax of the composite Q (what the max target assumes) or level by level (paper section 3)."""
+    avoid_noops: bool = False
+    """Never repeat, within an episode, an action that left the page unchanged in the same state (acting only)."""
     double_q: bool = True
     """Pick next actions with the online net, value them with the target net."""
     eval_interval: int = 1000
@@ -75,6 +77,8 @@ class DQNConfig:
     """Run seed: training seeds, network init, exploration and replay sampling."""
     torch_threads: int = 1
     """Intra-op threads of torch; 1 is far faster for this small net next to a browser."""
+    num_envs: int = 1
+    """Pages stepped together in one browser while collecting (one batched forward pass acts for all)."""
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,10 @@
 """Curriculum-DQN training of QWeb on one task (paper Algorithms 1 and 2, sections 4.2-4.3).
 
 The loop reads top to bottom like CleanRL's ``dqn.py``: collect (one env step with the
-behaviour policy), store, sample, update, sync target, log. One env, one browser page.
+behaviour policy), store, sample, update, sync target, log. One env, one browser page; or,
+with ``DQNConfig.num_envs`` N > 1, N pages of one browser stepped together
+(``trainers.collect``): one forward pass acts for all of them, and each env's step is then
+stored and counted in env order as if it were its own step of the one-env loop.
 
 Choices worth knowing:
 
@@ -15,10 +18,21 @@ Choices worth knowing:
   (``1 - done``), so the step's own observation is stored in its place.
 - Reward augmentation (section 4.2) is applied here, not in the env, so the replay keeps
   what was learned from and the logged returns stay the env's sparse ones.
-- Evaluations and checkpoints happen at episode ends after each interval, so a resumed
-  run starts exactly at an episode boundary with nothing half-done.
+- Evaluations happen at the first episode end after each interval; checkpoints at the
+  first moment after theirs when no env is inside an episode, so a resumed run starts
+  exactly at an episode boundary with nothing half-done (no n-step transition waiting,
+  no page mid-episode) and continues as the uninterrupted run does. With one env that is
+  the episode end itself. With N envs, an env whose episode ends while a checkpoint is due
+  waits (its page idles) until the others have ended theirs too; then the checkpoint is
+  written and all N start new episodes. The checkpoint at the end of a run is written
+  where the run stops: episodes still running there are dropped, and a later ``--resume``
+  starts new ones.
+- Counters count env steps summed over envs (``global_step``), so ``train_freq``,
+  ``learning_starts``, ``target_update_interval``, the intervals and ``total_steps`` mean
+  the same thing whatever ``num_envs`` is; the run stops at exactly ``total_steps``.
 - Seeds: see ``trainers.seeding`` (training ``S * 1_000_000 + i``, evaluation a fixed
-  held-out block above every training seed).
+  held-out block above every training seed). Training episode ``i`` is the ``i``-th one
+  started, whichever env it runs in.
 """
 
 from __future__ import annotations
@@ -51,6 +65,7 @@ from agent import (
 from browser_env import env_id
 from browser_env.rewards import potential_reward
 from trainers.checkpoint import Checkpoint, CheckpointError, check_compatible, load_checkpoint, save_checkpoint
+from trainers.collect import IDLE_ACTION, SingleEnv, VectorEnvs, make_training_envs
 from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
 from trainers.evaluate import GreedyPolicy, greedy_actions
 from trainers.metrics import EpisodeWindow, MetricsWriter, Timers
@@ -116,20 +131,28 @@ def td_update(
     return {"losses/td_loss": loss.item(), "losses/q_values": q_taken.mean().item()}
 
 
-def behaviour_action(q: QOutput, config: DQNConfig, eps: float, gen: torch.Generator) -> torch.Tensor:
-    """The exploring action (3,) for a batch-of-one ``QOutput``.
+def behaviour_actions(q: QOutput, config: DQNConfig, eps: float, gen: torch.Generator) -> torch.Tensor:
+    """The exploring actions (B, 3), one row per observation of ``q``.
 
     "softmax" samples each level from softmax(Q / temperature) as Algorithm 2 does;
     "epsilon" takes a uniformly random allowed action with probability eps, else the
-    greedy one (``DQNConfig.greedy``).
+    greedy one (``DQNConfig.greedy``). A batch of one draws exactly the random numbers
+    :func:`behaviour_action` does.
     """
     if config.exploration == "softmax":
-        return select_actions(q, "softmax", temperature=config.temperature, generator=gen)[0]
+        return select_actions(q, "softmax", temperature=config.temperature, generator=gen)
     if config.greedy == "hierarchical":
-        return select_actions(q, "epsilon", epsilon=eps, generator=gen)[0]
-    if torch.rand((), generator=gen).item() < eps:
-        return select_actions(q, "epsilon", epsilon=1.0, generator=gen)[0]
-    return greedy_actions(q, "composite")[0]
+        return select_actions(q, "epsilon", epsilon=eps, generator=gen)
+    explore = torch.rand(q.q_element.shape[0], generator=gen) < eps  # (B,)
+    greedy = greedy_actions(q, "composite")  # (B, 3)
+    if not explore.any():
+        return greedy
+    return torch.where(explore[:, None], select_actions(q, "epsilon", epsilon=1.0, generator=gen), greedy)
+
+
+def behaviour_action(q: QOutput, config: DQNConfig, eps: float, gen: torch.Generator) -> torch.Tensor:
+    """The exploring action (3,) for a batch-of-one ``QOutput`` (see :func:`behaviour_actions`)."""
+    return behaviour_actions(q, config, eps, gen)[0]
 
 
 class NStepAccumulator:
@@ -158,6 +181,24 @@ class NStepAccumulator:
             o, a, _ = self.pending.pop(0)
             ready.append((o, a, ret, next_obs, done))
         return ready
+
+
+@dataclass
+class Episode:
+    """The running training episode of one env."""
+
+    enc: Any
+    """Encoded current observation."""
+    potential: float
+    """Potential of the current state (reward augmentation)."""
+    level: float
+    """Curriculum level it started with (p or K / n_goal)."""
+    nstep: NStepAccumulator
+    """Its transitions waiting for their n-step return."""
+    reward: float = 0.0
+    """Env reward so far."""
+    length: int = 0
+    """Steps so far."""
 
 
 @torch.no_grad()
@@ -201,6 +242,8 @@ class Trainer:
         self.reward, self.curriculum = reward, curriculum
         self.total_steps, self.progress = int(total_steps), progress
         self.env_kwargs = dict(env_kwargs or {})
+        if dqn.num_envs < 1:
+            raise ValueError(f"num_envs must be at least 1, got {dqn.num_envs}")
         self.out = Path(out_dir)
         self.out.mkdir(parents=True, exist_ok=True)
         # Measured on 2 cores: a batch-64 update takes ~10x longer with 2 threads than with 1
@@ -217,8 +260,6 @@ class Trainer:
         # written before keeps the implementation it was saved with (Adam.load_state_dict).
         self.optimizer = torch.optim.Adam(self.model.parameters(), lr=dqn.learning_rate, fused=True)
         self.rb = ReplayBuffer(dqn.buffer_size, seed=dqn.seed)
-        # Empty at every episode end, so checkpoints (written there) need not save it.
-        self.nstep = NStepAccumulator(dqn.n_steps, dqn.gamma)
         self.global_step = self.episodes = self.updates = 0
         self.timers = Timers()
         self.elapsed_before = 0.0
@@ -302,18 +343,41 @@ class Trainer:
         with self.timers.time("encode"):
             return encode_observation(obs, self.vocab, self.model_config, grow=True)
 
-    def start_episode(self, env: gymnasium.Env) -> tuple[dict, dict, float]:
-        """Reset the env for the next training episode with the curriculum's options."""
-        seed = train_seed(self.dqn.seed, self.episodes)
-        with self.timers.time("env"):
-            options, level = curriculum_options(self.curriculum, self.global_step, self.n_goal, self.np_rng)
-            obs, info = env.reset(seed=seed, options=options or None)
+    def make_envs(self) -> SingleEnv | VectorEnvs:
+        """The training env(s): ``gymnasium.make``, or ``gymnasium.make_vec`` for ``num_envs`` > 1."""
+        return make_training_envs(env_id(self.task), self.dqn.num_envs, self.env_kwargs)
+
+    def start_episodes(self, envs: SingleEnv | VectorEnvs, episodes: list[Episode | None], which: list[int]) -> None:
+        """Start the next training episodes in envs ``which`` (in order) with the curriculum's options.
+
+        Episode ``i`` (started ``i``-th) gets the page seed ``train_seed(seed, i)``; the episodes
+        running elsewhere were started before, so ``i`` counts them on top of those finished.
+        """
+        first = self.episodes + sum(e is not None for e in episodes)
+        seeds = {env: train_seed(self.dqn.seed, first + k) for k, env in enumerate(which)}
+        plans = {env: curriculum_options(self.curriculum, self.global_step, self.n_goal, self.np_rng) for env in which}
+        started = self._reset_grouped(envs, plans, seeds)
+        for env in which:
+            obs, info = started[env]
             if self.curriculum.kind == "goal-sim" and len(info["goal"]) != self.n_goal:
                 # This episode has another number of goal items: redraw the subset for it.
                 self.n_goal = len(info["goal"])
-                options, level = curriculum_options(self.curriculum, self.global_step, self.n_goal, self.np_rng)
-                obs, info = env.reset(seed=seed, options=options or None)
-        return obs, info, level
+                plans[env] = curriculum_options(self.curriculum, self.global_step, self.n_goal, self.np_rng)
+                obs, info = self._reset_grouped(envs, {env: plans[env]}, seeds)[env]
+            episodes[env] = Episode(enc=self.encode(obs), potential=float(info["potential"]), level=plans[env][1],
+                                    nstep=NStepAccumulator(self.dqn.n_steps, self.dqn.gamma))
+
+    def _reset_grouped(self, envs: SingleEnv | VectorEnvs, plans: dict[int, tuple[dict, float]],
+                       seeds: dict[int, int]) -> dict[int, tuple[dict, dict]]:
+        """Reset each env of ``plans`` with its options: one reset call per distinct options."""
+        out: dict[int, tuple[dict, dict]] = {}
+        with self.timers.time("env"):
+            while len(out) < len(plans):
+                options = next(plans[i][0] for i in plans if i not in out)
+                group = [i for i in plans if i not in out and plans[i][0] == options]
+                for i, result in zip(group, envs.reset(group, [seeds[i] for i in group], options or None), strict=True):
+                    out[i] = result
+        return out
 
     def evaluate(self, env: gymnasium.Env) -> dict[str, Any]:
         """Greedy evaluation on the held-out seeds; logs ``eval/*``."""
@@ -337,87 +401,102 @@ class Trainer:
     def run(self) -> TrainResult:  # noqa: C901 - the loop is meant to read in one piece
         """Train until ``total_steps`` env steps; checkpoint and evaluate along the way."""
         self._t0 = time.perf_counter()
-        dqn = self.dqn
-        env = gymnasium.make(env_id(self.task), **self.env_kwargs)
+        dqn, n = self.dqn, self.dqn.num_envs
+        envs = self.make_envs()
         bar = tqdm(total=self.total_steps, initial=self.global_step, unit="step", disable=not self.progress)
         try:
+            every = list(range(n))
             with self.timers.time("env"):
-                _, probe = env.reset(seed=train_seed(dqn.seed, self.episodes))
-            self.n_goal = len(probe["goal"])
+                probe = envs.reset(every, [train_seed(dqn.seed, self.episodes + i) for i in every], None)
+            self.n_goal = len(probe[0][1]["goal"])
             next_eval = self._next_multiple(dqn.eval_interval)
             next_ckpt = self._next_multiple(dqn.checkpoint_interval)
-            obs, info, level = self.start_episode(env)
-            enc, potential = self.encode(obs), float(info["potential"])
-            ep_reward, ep_len = 0.0, 0
+            episodes: list[Episode | None] = [None] * n
+            self.start_episodes(envs, episodes, every)
             last: dict[str, float] = {}
             while self.global_step < self.total_steps:
-                # 1. collect: one step of the behaviour policy (Algorithm 2: sample Cat(o)).
+                # 1. collect: one step of the behaviour policy in every running env (Algorithm 2:
+                # sample Cat(o)), one forward pass for all of them.
                 eps = exploration_eps(dqn, self.total_steps, self.global_step)
+                running = [i for i in every if episodes[i] is not None]
                 with self.timers.time("act"), torch.no_grad():
-                    row = behaviour_action(self.model(collate([enc])), dqn, eps, self.gen)
-                action = {"element": int(row[0]), "kind": int(row[1]), "field": int(row[2])}
+                    q = self.model(collate([episodes[i].enc for i in running]))
+                    rows = behaviour_actions(q, dqn, eps, self.gen)  # (len(running), 3)
+                actions = [IDLE_ACTION] * n
+                for i, row in zip(running, rows, strict=True):
+                    actions[i] = {"element": int(row[0]), "kind": int(row[1]), "field": int(row[2])}
                 with self.timers.time("env"):
-                    next_obs, reward, terminated, truncated, info = env.step(action)
-                done = terminated or truncated
-                learn_reward = float(reward)
-                if self.reward.augment:  # section 4.2
-                    learn_reward += potential_reward(potential, float(info["potential"]), self.reward.gamma)
-                potential = float(info["potential"])
-                next_enc = enc if done else self.encode(next_obs)
-                # 2. store (as n-step transitions)
-                for transition in self.nstep.add(enc, row, learn_reward, next_enc, done):
-                    self.rb.add(*transition)
-                enc = next_enc
-                self.global_step += 1
-                ep_reward += float(reward)
-                ep_len += 1
-                bar.update(1)
-                # 3-4. sample and update
-                if self.global_step >= dqn.learning_starts and self.global_step % dqn.train_freq == 0:
-                    with self.timers.time("update"):
-                        for _ in range(dqn.gradient_steps):
-                            last = td_update(self.model, self.target, self.optimizer, self.rb, dqn)
-                            self.updates += 1
-                # 5. sync target
-                if self.global_step % dqn.target_update_interval == 0:
-                    sync_target(self.model, self.target, dqn.tau)
-                # 6. log
-                if self.global_step % dqn.log_interval == 0:
-                    self.metrics.write(self.global_step, {
-                        **self.window.summary(), **last,
-                        "rollout/episodes": self.episodes,
-                        "rollout/exploration_eps": eps if dqn.exploration == "epsilon" else None,
-                        "curriculum/p" if self.curriculum.kind != "goal-sim" else "curriculum/k_frac": level,
-                        "replay/size": len(self.rb),
-                        "time/wall_seconds": round(self.elapsed(), 3),
-                        "time/steps_per_second": round(self.global_step / max(self.elapsed(), 1e-9), 2),
-                        **self.timers.as_metrics(),
-                    })
-                if not done:
+                    results = envs.step(actions)
+                ended = []
+                for i, row in zip(running, rows, strict=True):
+                    if self.global_step >= self.total_steps:
+                        break  # the run ends inside this batched step; the other envs' steps are dropped
+                    ep = episodes[i]
+                    next_obs, reward, terminated, truncated, info = results[i]
+                    done = terminated or truncated
+                    learn_reward = float(reward)
+                    if self.reward.augment:  # section 4.2
+                        learn_reward += potential_reward(ep.potential, float(info["potential"]), self.reward.gamma)
+                    ep.potential = float(info["potential"])
+                    next_enc = ep.enc if done else self.encode(next_obs)
+                    # 2. store (as n-step transitions)
+                    for transition in ep.nstep.add(ep.enc, row, learn_reward, next_enc, done):
+                        self.rb.add(*transition)
+                    ep.enc = next_enc
+                    self.global_step += 1
+                    ep.reward += float(reward)
+                    ep.length += 1
+                    bar.update(1)
+                    # 3-4. sample and update
+                    if self.global_step >= dqn.learning_starts and self.global_step % dqn.train_freq == 0:
+                        with self.timers.time("update"):
+                            for _ in range(dqn.gradient_steps):
+                                last = td_update(self.model, self.target, self.optimizer, self.rb, dqn)
+                                self.updates += 1
+                    # 5. sync target
+                    if self.global_step % dqn.target_update_interval == 0:
+                        sync_target(self.model, self.target, dqn.tau)
+                    # 6. log
+                    if self.global_step % dqn.log_interval == 0:
+                        self.metrics.write(self.global_step, {
+                            **self.window.summary(), **last,
+                            "rollout/episodes": self.episodes,
+                            "rollout/exploration_eps": eps if dqn.exploration == "epsilon" else None,
+                            "curriculum/p" if self.curriculum.kind != "goal-sim" else "curriculum/k_frac": ep.level,
+                            "replay/size": len(self.rb),
+                            "time/wall_seconds": round(self.elapsed(), 3),
+                            "time/steps_per_second": round(self.global_step / max(self.elapsed(), 1e-9), 2),
+                            **self.timers.as_metrics(),
+                        })
+                    if not done:
+                        continue
+                    self.episodes += 1
+                    self.window.add(bool(info["success"]), ep.reward, ep.length)
+                    episodes[i] = None
+                    ended.append(i)
+                    summary = self.window.summary()
+                    bar.set_postfix(ep=self.episodes, success=f"{summary['rollout/success_rate']:.2f}",
+                                    **({"eps": f"{eps:.2f}"} if dqn.exploration == "epsilon" else {}),
+                                    **({"p": f"{ep.level:.2f}"} if self.curriculum.kind != "none" else {}))
+                if not ended:
                     continue
-                self.episodes += 1
-                self.window.add(bool(info["success"]), ep_reward, ep_len)
-                summary = self.window.summary()
-                bar.set_postfix(ep=self.episodes, success=f"{summary['rollout/success_rate']:.2f}",
-                                **({"eps": f"{eps:.2f}"} if dqn.exploration == "epsilon" else {}),
-                                **({"p": f"{level:.2f}"} if self.curriculum.kind != "none" else {}))
                 if dqn.eval_interval > 0 and self.global_step >= next_eval:
-                    self.evaluate(env)
+                    self.evaluate(envs.eval_env())
                     next_eval = self._next_multiple(dqn.eval_interval)
                 if dqn.checkpoint_interval > 0 and self.global_step >= next_ckpt:
+                    if any(e is not None for e in episodes):
+                        continue  # the ended envs wait until no episode runs (module docstring)
                     with self.timers.time("checkpoint"):
                         self.save()
                     next_ckpt = self._next_multiple(dqn.checkpoint_interval)
-                obs, info, level = self.start_episode(env)
-                enc, potential = self.encode(obs), float(info["potential"])
-                ep_reward, ep_len = 0.0, 0
+                self.start_episodes(envs, episodes, [i for i in every if episodes[i] is None])
             if self.last_eval.get("global_step") != self.global_step:  # not just evaluated at an episode end
-                self.evaluate(env)
+                self.evaluate(envs.eval_env())
             with self.timers.time("checkpoint"):
                 self.save()
         finally:
             bar.close()
-            env.close()
+            envs.close()
         return TrainResult(self.global_step, self.episodes, self.last_eval, dict(self.timers.seconds), str(self.out))
 
     def _next_multiple(self, interval: int) -> int:

@@ -194,7 +194,8 @@ class MetaTrainer(Trainer):
         inet: the trained INET checkpoint.
         model_config, dqn, reward, curriculum, total_steps, out_dir, resume, progress,
             env_kwargs: as for ``trainers.dqn.Trainer``; reward augmentation is forced on and
-            a curriculum is refused (both need what MetaQWeb does without: the oracle).
+            a curriculum is refused (both need what MetaQWeb does without: the oracle), and so is
+            ``num_envs`` > 1.
     """
 
     def __init__(self, task: str, inet: str | Path, model_config: Any, dqn: DQNConfig, reward: RewardConfig,
@@ -202,6 +203,9 @@ class MetaTrainer(Trainer):
                  progress: bool = True, env_kwargs: dict[str, Any] | None = None) -> None:
         if curriculum.kind != "none":
             raise ValueError("the meta-trainer uses no oracle, so no curriculum (--curriculum none)")
+        if dqn.num_envs != 1:
+            raise ValueError("the meta-trainer steps one env (RRND and INET run per episode on its page): "
+                             f"--num-envs 1, not {dqn.num_envs}")
         if not reward.augment:
             logger.info("meta-trainer: reward augmentation on (the dense reward of Algorithm 3)")
             reward = dataclasses.replace(reward, augment=True)

@@ -16,6 +16,8 @@ import numpy as np
 import pytest
 from gymnasium.envs.registration import register, registry
 
+from browser_env.spaces import action_space, observation_space
+
 WORDS = ("apple", "river", "stone", "maple", "cloud")
 LABELS = ("Submit", "Cancel", "Reset")
 
@@ -39,8 +41,9 @@ class FakeFormEnv(gymnasium.Env):
     def __init__(self, max_steps: int = 5) -> None:
         self.max_steps = max_steps
         self.task = SimpleNamespace(name="fake-form")
-        self.observation_space = gymnasium.spaces.Discrete(1)  # not checked (env checker off)
-        self.action_space = gymnasium.spaces.Discrete(1)
+        # The real spaces (not checked: env checker off), so that gymnasium.make_vec can batch it.
+        self.observation_space = observation_space(10)
+        self.action_space = action_space(10, 1)
 
     def _obs(self) -> dict:
         els = [element(0, "div", parent=-1, id="area")]

@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 
 import pytest
+import torch
 
 from agent import QWebConfig
 from browser_env import make_env
+from trainers.checkpoint import load_checkpoint
 from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
 from trainers.dqn import Trainer
 from trainers.evaluate import make_checkpoint_policy
@@ -97,3 +100,47 @@ def test_cli_train_resume_and_eval(tmp_path):
     assert ev.returncode == 0, ev.stderr
     result = json.loads(ev.stdout)
     assert result["policy"].endswith("checkpoint.pt") and len(result["per_episode"]) == 3
+
+
+@pytest.fixture(scope="module")
+def two_page_run(tmp_path_factory):
+    """800 steps on enter-text with two pages stepped together; the folder kept at its first checkpoint."""
+    out = tmp_path_factory.mktemp("enter-text-2")
+    snap = out.parent / (out.name + "-snapshot")
+    dqn = DQNConfig(eval_interval=400, eval_episodes=EVAL_EPISODES, checkpoint_interval=400, seed=0, num_envs=2)
+    trainer = Trainer("enter-text", QWebConfig(), dqn, RewardConfig(), CurriculumConfig(), total_steps=800,
+                      out_dir=out, progress=False)
+    real_save = trainer.save
+
+    def save_and_snapshot():
+        real_save()
+        if not snap.exists():
+            shutil.copytree(out, snap)
+
+    trainer.save = save_and_snapshot
+    return trainer, trainer.run(), snap, dqn
+
+
+def test_two_pages_learn_far_beyond_random(two_page_run):
+    _, result, _, _ = two_page_run
+    env = make_env("enter-text")
+    try:
+        random_rate = run_episodes(env, RandomPolicy(), EVAL_EPISODES, EVAL_SEED_BASE)["success_rate"]
+    finally:
+        env.close()
+    assert result.global_step == 800 and result.eval["episodes"] == EVAL_EPISODES
+    assert result.eval["success_rate"] >= random_rate + 0.5, (result.eval, random_rate)
+
+
+def test_two_pages_resume_from_a_checkpoint_as_the_uninterrupted_run(two_page_run):
+    full, _, snap, dqn = two_page_run
+    counters = load_checkpoint(snap / "checkpoint.pt").counters
+    assert 400 <= counters["global_step"] < 800
+    resumed = Trainer("enter-text", QWebConfig(), dqn, RewardConfig(), CurriculumConfig(), total_steps=800,
+                      out_dir=snap, resume=True, progress=False)
+    assert (resumed.global_step, resumed.episodes, resumed.updates) == (
+        counters["global_step"], counters["episodes"], counters["updates"])
+    resumed.run()
+    assert (resumed.global_step, resumed.episodes, resumed.updates) == (full.global_step, full.episodes, full.updates)
+    for (name, a), b in zip(full.model.state_dict().items(), resumed.model.state_dict().values(), strict=True):
+        assert torch.equal(a, b), name  # deterministic pages, checkpoint where no episode runs: the same run
