@@ -4,12 +4,13 @@ See docs/agent-api.md for the contract with ``trainers/``.
 """
 
 from agent.encoding import EncodedObs, ObsBatch, collate, encode_observation
-from agent.policy import best_composite_actions, composite_q, max_composite_q, select_actions
+from agent.policy import NoopMemory, best_composite_actions, composite_q, max_composite_q, page_key, select_actions
 from agent.qweb import QOutput, QWeb, QWebConfig
 from agent.vocab import Vocabulary, tokenize
 
 __all__ = [
     "EncodedObs",
+    "NoopMemory",
     "ObsBatch",
     "QOutput",
     "QWeb",
@@ -20,6 +21,7 @@ __all__ = [
     "composite_q",
     "encode_observation",
     "max_composite_q",
+    "page_key",
     "select_actions",
     "tokenize",
 ]

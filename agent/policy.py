@@ -101,3 +101,63 @@ def best_composite_actions(q: QOutput) -> torch.Tensor:
     rows = torch.arange(per_element.shape[0], device=per_element.device)
     e = per_element.argmax(1)  # (B,)
     return torch.stack([e, kind[rows, e], field[rows, e]], 1)
+
+
+def page_key(obs: dict) -> int:
+    """A hash of what an observation shows of the page (element text, values and state flags).
+
+    Two observations with the same key look the same to the agent; boxes are left out.
+    """
+    return hash(tuple(
+        (el.get("ref"), el.get("tag"), el.get("text"), el.get("value"), el.get("class"), bool(el.get("checked")),
+         bool(el.get("selected")), bool(el.get("focused")), bool(el.get("visible", 1)))
+        for el in obs["elements"]))
+
+
+class NoopMemory:
+    """Actions that left the page unchanged, per page state, within one episode.
+
+    The pages are deterministic: an action that changed nothing in a state changes nothing the
+    next time either, so a greedy policy that repeats it stalls until the step limit (each
+    repeat costs the step penalty and, at gamma 0.9, stalling is worth about as much as
+    failing, so the Q values of such a loop are slow to fall below the alternatives).
+    ``exclude`` removes the remembered no-ops from the greedy choice.
+    """
+
+    def __init__(self) -> None:
+        """Start an empty memory."""
+        self.tried: dict[int, set[tuple[int, int, int]]] = {}
+        self._last: tuple[int, tuple[int, int, int]] | None = None
+
+    def reset(self) -> None:
+        """Forget everything (a new episode)."""
+        self.tried.clear()
+        self._last = None
+
+    def observe(self, key: int) -> None:
+        """The page state after the last action: remember that action if it changed nothing."""
+        if self._last is not None and self._last[0] == key:
+            self.tried.setdefault(key, set()).add(self._last[1])
+        self._last = None
+
+    def acted(self, key: int, action: tuple[int, int, int]) -> None:
+        """The action taken in state ``key`` (element, kind, field; field 0 for clicks)."""
+        self._last = (key, (int(action[0]), int(action[1]), int(action[2]) if int(action[1]) == 1 else 0))
+
+    def exclude(self, q: QOutput, key: int, row: int = 0) -> QOutput:
+        """``q`` with the no-ops remembered for state ``key`` made the worst choices of batch row ``row``."""
+        tried = self.tried.get(key)
+        if not tried:
+            return q
+        q_kind, q_field = q.q_kind.clone(), q.q_field.clone()
+        for e, k, f in tried:
+            if k == 0:
+                q_kind[row, e, 0] = NOOP_Q
+            else:
+                q_field[row, e, f] = NOOP_Q
+        return QOutput(q_element=q.q_element, q_kind=q_kind, q_field=q_field, element_mask=q.element_mask,
+                       kind_mask=q.kind_mask, field_mask=q.field_mask)
+
+
+NOOP_Q = -1e6
+"""Q given to a remembered no-op: below any real value, still finite."""

@@ -208,6 +208,8 @@ class LoadedPolicy:
     """Progress counters at save time."""
     greedy: str = "composite"
     """How the policy was evaluated in training (``DQNConfig.greedy``)."""
+    avoid_noops: bool = False
+    """Whether it acted without repeating no-ops (``DQNConfig.avoid_noops``)."""
 
 
 def load_policy(path: str | os.PathLike) -> LoadedPolicy:
@@ -249,4 +251,6 @@ def load_policy(path: str | os.PathLike) -> LoadedPolicy:
         raise CheckpointError(f"{path}: weights do not match the model config ({detail})") from exc
     model.eval()
     greedy = str(ckpt.configs.get("dqn", {}).get("greedy", "composite"))
-    return LoadedPolicy(model=model, vocab=vocab, config=config, task=ckpt.task, counters=ckpt.counters, greedy=greedy)
+    avoid_noops = bool(ckpt.configs.get("dqn", {}).get("avoid_noops", False))
+    return LoadedPolicy(model=model, vocab=vocab, config=config, task=ckpt.task, counters=ckpt.counters, greedy=greedy,
+                        avoid_noops=avoid_noops)

@@ -51,6 +51,7 @@ from tqdm import tqdm
 
 from agent import (
     EncodedObs,
+    NoopMemory,
     QOutput,
     QWeb,
     QWebConfig,
@@ -60,6 +61,7 @@ from agent import (
     composite_q,
     encode_observation,
     max_composite_q,
+    page_key,
     select_actions,
 )
 from browser_env import env_id
@@ -199,6 +201,10 @@ class Episode:
     """Env reward so far."""
     length: int = 0
     """Steps so far."""
+    noops: NoopMemory | None = None
+    """Its no-ops so far (``DQNConfig.avoid_noops``)."""
+    key: int = 0
+    """``agent.page_key`` of the current observation (with ``noops``)."""
 
 
 @torch.no_grad()
@@ -365,7 +371,8 @@ class Trainer:
                 plans[env] = curriculum_options(self.curriculum, self.global_step, self.n_goal, self.np_rng)
                 obs, info = self._reset_grouped(envs, {env: plans[env]}, seeds)[env]
             episodes[env] = Episode(enc=self.encode(obs), potential=float(info["potential"]), level=plans[env][1],
-                                    nstep=NStepAccumulator(self.dqn.n_steps, self.dqn.gamma))
+                                    nstep=NStepAccumulator(self.dqn.n_steps, self.dqn.gamma),
+                                    noops=NoopMemory() if self.dqn.avoid_noops else None, key=page_key(obs))
 
     def _reset_grouped(self, envs: SingleEnv | VectorEnvs, plans: dict[int, tuple[dict, float]],
                        seeds: dict[int, int]) -> dict[int, tuple[dict, dict]]:
@@ -381,7 +388,8 @@ class Trainer:
 
     def evaluate(self, env: gymnasium.Env) -> dict[str, Any]:
         """Greedy evaluation on the held-out seeds; logs ``eval/*``."""
-        policy = GreedyPolicy(self.model, self.vocab, self.model_config, greedy=self.dqn.greedy)
+        policy = GreedyPolicy(self.model, self.vocab, self.model_config, greedy=self.dqn.greedy,
+                              avoid_noops=self.dqn.avoid_noops)
         with self.timers.time("eval"):
             result = run_episodes(env, policy, self.dqn.eval_episodes, EVAL_SEED_BASE)
         self.last_eval = {k: v for k, v in result.items() if k != "per_episode"} | {"global_step": self.global_step}
@@ -421,6 +429,9 @@ class Trainer:
                 running = [i for i in every if episodes[i] is not None]
                 with self.timers.time("act"), torch.no_grad():
                     q = self.model(collate([episodes[i].enc for i in running]))
+                    for r, i in enumerate(running):
+                        if episodes[i].noops is not None:
+                            q = episodes[i].noops.exclude(q, episodes[i].key, row=r)
                     rows = behaviour_actions(q, dqn, eps, self.gen)  # (len(running), 3)
                 actions = [IDLE_ACTION] * n
                 for i, row in zip(running, rows, strict=True):
@@ -438,6 +449,10 @@ class Trainer:
                     if self.reward.augment:  # section 4.2
                         learn_reward += potential_reward(ep.potential, float(info["potential"]), self.reward.gamma)
                     ep.potential = float(info["potential"])
+                    if ep.noops is not None and not done:
+                        ep.noops.acted(ep.key, row.tolist())
+                        ep.key = page_key(next_obs)
+                        ep.noops.observe(ep.key)
                     next_enc = ep.enc if done else self.encode(next_obs)
                     # 2. store (as n-step transitions)
                     for transition in ep.nstep.add(ep.enc, row, learn_reward, next_enc, done):

@@ -8,7 +8,7 @@ from typing import Any
 
 import torch
 
-from agent import QOutput, best_composite_actions, collate, encode_observation, select_actions
+from agent import NoopMemory, QOutput, best_composite_actions, collate, encode_observation, page_key, select_actions
 from trainers.checkpoint import load_policy
 from trainers.rollout import run_episodes
 
@@ -43,6 +43,8 @@ class GreedyPolicy:
         task: the task it was trained on, if known.
         greedy: "composite" (argmax of equation 1 over all allowed actions) or
             "hierarchical" (element, then kind, then field; paper section 3).
+        avoid_noops: skip actions that left the page unchanged in the same state earlier in
+            the episode (``agent.NoopMemory``; composite greedy only).
     """
 
     def __init__(
@@ -53,6 +55,7 @@ class GreedyPolicy:
         name: str = "qweb",
         task: str | None = None,
         greedy: str = "composite",
+        avoid_noops: bool = False,
     ) -> None:
         """Wrap the network."""
         if greedy not in ("composite", "hierarchical"):
@@ -63,6 +66,7 @@ class GreedyPolicy:
         self.name = name
         self.task = task
         self.greedy = greedy
+        self.noops = NoopMemory() if avoid_noops else None
 
     @torch.no_grad()
     def q_values(self, obs: dict) -> QOutput:
@@ -84,9 +88,22 @@ class GreedyPolicy:
         e, k, f = greedy_actions(q, self.greedy)[0].tolist()
         return {"element": int(e), "kind": int(k), "field": int(f)}
 
+    def begin(self, seed: int) -> None:
+        """A new episode: forget its no-ops."""
+        if self.noops is not None:
+            self.noops.reset()
+
     def act(self, env: Any, obs: dict, info: dict | None = None) -> dict:
-        """The greedy action (signature of ``trainers.rollout.Policy``; env and info unused)."""
-        return self.greedy_action(obs)
+        """The greedy action (signature of ``trainers.rollout.Policy``; env unused)."""
+        if self.noops is None:
+            return self.greedy_action(obs)
+        if info is not None and info.get("steps") == 0:
+            self.noops.reset()  # a reset observation (also when begin() was not called)
+        key = page_key(obs)
+        self.noops.observe(key)
+        action = self.action_from_q(self.noops.exclude(self.q_values(obs), key))
+        self.noops.acted(key, (action["element"], action["kind"], action["field"]))
+        return action
 
 
 def make_checkpoint_policy(path: str | os.PathLike) -> GreedyPolicy:
@@ -97,7 +114,7 @@ def make_checkpoint_policy(path: str | os.PathLike) -> GreedyPolicy:
     """
     loaded = load_policy(path)
     return GreedyPolicy(loaded.model, loaded.vocab, loaded.config, name=str(path), task=loaded.task,
-                        greedy=loaded.greedy)
+                        greedy=loaded.greedy, avoid_noops=loaded.avoid_noops)
 
 
 def evaluate_checkpoint(env: Any, path: str | os.PathLike, episodes: int, seed: int) -> dict:

@@ -236,7 +236,8 @@ class MetaTrainer(Trainer):
 
         if self._original is None:
             self._original = gymnasium.make(env_id(self.base_task), element_cap=self._element_cap)
-        policy = GreedyPolicy(self.model, self.vocab, self.model_config, greedy=self.dqn.greedy)
+        policy = GreedyPolicy(self.model, self.vocab, self.model_config, greedy=self.dqn.greedy,
+                              avoid_noops=self.dqn.avoid_noops)
         n = self.dqn.eval_episodes
         with self.timers.time("eval"):
             meta = run_episodes(env, policy, n, EVAL_SEED_BASE)

@@ -12,7 +12,7 @@ def element(ref: int, parent: int = -1, depth: int = 0, tag: str = "div", text: 
     """An element dict with every key of docs/observation.md (``class_`` sets "class")."""
     el: dict[str, Any] = {
         "ref": ref, "parent": parent, "depth": depth, "tag": tag, "text": text,
-        "value": "", "id": "", "class": "", "name": "", "type": "", "placeholder": "",
+        "value": "", "id": "", "class": "", "name": "", "type": "", "placeholder": "", "aria_label": "",
         "checked": 0, "selected": 0, "focused": 0, "visible": visible, "leaf": leaf,
         "bbox": np.array([0.0, 0.0, 10.0, 10.0], dtype=np.float32),
     }
