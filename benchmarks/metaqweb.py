@@ -1,0 +1,104 @@
+"""MetaQWeb on book-flight-form: QWeb trained only on RRND + INET tasks, tested on both (paper Figure 5).
+
+Usage: python benchmarks/metaqweb.py --inet runs/bench-inet/inet/checkpoint.pt --steps 30000
+    [--runs runs/metaqweb] [--out results] [--extra=--flag,value,...]
+
+Trains (or, when the run folder has a checkpoint, continues) with
+
+    qweb train --trainer meta --inet INET --task book-flight-form --steps N --out runs/metaqweb --seed 0 <FLAGS>
+
+then evaluates the greedy policy on 200 held-out seeds (10000000..10000199) of the meta env
+(INET-generated instructions, judged against RRND's goal) and of the original environment
+(the page's own instructions and success). No oracle is used on this path. Writes
+results/metaqweb.json and results/metaqweb.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from trainers.bench import machine
+from trainers.cli import main as qweb
+
+TASK = "book-flight-form"
+EVAL_SEED = 10_000_000
+EVAL_EPISODES = 200
+FLAGS = ["--shallow", "--min-word-count", "3", "--n-steps", "3", "--value-clip", "1", "--centered-heads",
+         "--value-match", "--exploration-fraction", "0.5", "--avoid-noops"]
+"""QWeb+SE with the learner settings of benchmarks/bookflight.py (the dense reward is always on)."""
+
+
+def evaluate(env_id: str, checkpoint: Path) -> dict:
+    """Greedy success of the checkpoint on the held-out seeds of one env."""
+    import gymnasium
+
+    from trainers.evaluate import make_checkpoint_policy
+    from trainers.rollout import run_episodes
+
+    env = gymnasium.make(env_id)
+    try:
+        result = run_episodes(env, make_checkpoint_policy(checkpoint), EVAL_EPISODES, EVAL_SEED)
+    finally:
+        env.close()
+    return {k: v for k, v in result.items() if k != "per_episode"}
+
+
+def main() -> None:
+    """Train, evaluate on both envs, write the results."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--inet", required=True, help="INET checkpoint (qweb train-inet)")
+    ap.add_argument("--steps", type=int, required=True)
+    ap.add_argument("--runs", default="runs/metaqweb")
+    ap.add_argument("--out", default="results")
+    ap.add_argument("--extra", default="", help="more qweb train flags, comma-separated")
+    args = ap.parse_args()
+    run = Path(args.runs)
+    extra = [x for x in args.extra.split(",") if x]
+    argv = ["train", "--trainer", "meta", "--inet", args.inet, "--task", TASK, "--steps", str(args.steps),
+            "--out", str(run), "--seed", "0", "--no-progress", *FLAGS, *extra]
+    if (run / "checkpoint.pt").exists():
+        argv.append("--resume")
+    if qweb(argv) != 0:
+        raise SystemExit("meta-training failed")
+    import trainers.meta  # noqa: F401 - registers qweb/meta.<task>-v0
+    from browser_env import env_id
+    from trainers.meta import meta_task
+
+    ckpt = run / "checkpoint.pt"
+    meta = evaluate(env_id(meta_task(TASK)), ckpt)
+    original = evaluate(env_id(TASK), ckpt)
+    summary = json.loads((run / "summary.json").read_text())
+    metrics = [json.loads(x) for x in (run / "metrics.jsonl").read_text().splitlines() if x.strip()]
+    wall = max((m.get("time/wall_seconds") or 0) for m in metrics)
+    row = {"steps": args.steps, "episodes": summary.get("episodes"), "train_seconds": round(wall, 1),
+           "flags": " ".join([*FLAGS, *extra]), "inet": args.inet, "meta_success": meta["success_rate"],
+           "original_success": original["success_rate"], "meta_mean_steps": meta["mean_steps"],
+           "original_mean_steps": original["mean_steps"], "time": summary.get("time", {})}
+    out = Path(args.out)
+    out.mkdir(exist_ok=True)
+    (out / "metaqweb.json").write_text(json.dumps({"machine": machine(), "row": row}, indent=1) + "\n")
+    lines = [
+        f"# MetaQWeb on book-flight-form ({machine()})",
+        "",
+        f"Reproduce: `python benchmarks/metaqweb.py --inet {args.inet} --steps {args.steps}"
+        + (f" --extra={','.join(extra)}" if extra else "") + "` (INET from `python benchmarks/inet_bookflight.py`, "
+        "results/inet.md). QWeb trains only on tasks made by RRND (goal) and the frozen INET (instruction), "
+        "with the dense potential reward of the RRND goal; no oracle, no page instruction, no page reward.",
+        "",
+        f"Flags: `{row['flags']}`. Greedy success on {EVAL_EPISODES} held-out seeds.",
+        "",
+        "| tested on | success % | mean steps | paper % |",
+        "|---|---|---|---|",
+        f"| INET-generated instructions (meta env) | {100 * meta['success_rate']:.1f} | {meta['mean_steps']:.2f} | 96 |",
+        f"| original environment | {100 * original['success_rate']:.1f} | {original['mean_steps']:.2f} | 99 |",
+        "",
+        f"Training: {args.steps} env steps, {row['episodes']} episodes, {row['train_seconds']} s wall-clock.",
+    ]
+    (out / "metaqweb.md").write_text("\n".join(lines) + "\n")
+    print(json.dumps(row), flush=True)
+
+
+if __name__ == "__main__":
+    main()
