@@ -122,10 +122,16 @@ class NoopMemory:
     repeat costs the step penalty and, at gamma 0.9, stalling is worth about as much as
     failing, so the Q values of such a loop are slow to fall below the alternatives).
     ``exclude`` removes the remembered no-ops from the greedy choice.
+
+    With ``loops`` it remembers every action taken, changed page or not: back in a state it has
+    been in, a deterministic greedy policy that took the same action again would go round the
+    same loop (type into a box, which opens its menu; click the label, which closes it; ...)
+    until the step limit.
     """
 
-    def __init__(self) -> None:
-        """Start an empty memory."""
+    def __init__(self, loops: bool = False) -> None:
+        """Start an empty memory (``loops``: remember every action taken, not only no-ops)."""
+        self.loops = loops
         self.tried: dict[int, set[tuple[int, int, int]]] = {}
         self._last: tuple[int, tuple[int, int, int]] | None = None
 
@@ -143,6 +149,8 @@ class NoopMemory:
     def acted(self, key: int, action: tuple[int, int, int]) -> None:
         """The action taken in state ``key`` (element, kind, field; field 0 for clicks)."""
         self._last = (key, (int(action[0]), int(action[1]), int(action[2]) if int(action[1]) == 1 else 0))
+        if self.loops:
+            self.tried.setdefault(key, set()).add(self._last[1])
 
     def exclude(self, q: QOutput, key: int, row: int = 0) -> QOutput:
         """``q`` with the no-ops remembered for state ``key`` made the worst choices of batch row ``row``."""

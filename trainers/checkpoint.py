@@ -210,6 +210,8 @@ class LoadedPolicy:
     """How the policy was evaluated in training (``DQNConfig.greedy``)."""
     avoid_noops: bool = False
     """Whether it acted without repeating no-ops (``DQNConfig.avoid_noops``)."""
+    avoid_loops: bool = False
+    """Whether it acted without repeating any action in a state (``DQNConfig.avoid_loops``)."""
 
 
 def load_policy(path: str | os.PathLike) -> LoadedPolicy:
@@ -250,7 +252,7 @@ def load_policy(path: str | os.PathLike) -> LoadedPolicy:
         detail = first[1].strip() if len(first) > 1 else first[0]
         raise CheckpointError(f"{path}: weights do not match the model config ({detail})") from exc
     model.eval()
-    greedy = str(ckpt.configs.get("dqn", {}).get("greedy", "composite"))
-    avoid_noops = bool(ckpt.configs.get("dqn", {}).get("avoid_noops", False))
+    dqn = ckpt.configs.get("dqn", {})
+    greedy = str(dqn.get("greedy", "composite"))
     return LoadedPolicy(model=model, vocab=vocab, config=config, task=ckpt.task, counters=ckpt.counters, greedy=greedy,
-                        avoid_noops=avoid_noops)
+                        avoid_noops=bool(dqn.get("avoid_noops", False)), avoid_loops=bool(dqn.get("avoid_loops", False)))

@@ -30,8 +30,8 @@ def _make_env(task: str | None, form: str | None = None, spec: str | None = None
     return make_env(task, **kwargs)
 
 
-def make_policy(spec: str):  # noqa: ANN201 - a rollout.Policy
-    """``oracle``, ``random`` or a checkpoint path."""
+def make_policy(spec: str, avoid_loops: bool = False):  # noqa: ANN201 - a rollout.Policy
+    """``oracle``, ``random`` or a checkpoint path (``avoid_loops``: act with the loop memory)."""
     from trainers.rollout import OraclePolicy, RandomPolicy
 
     if spec == "oracle":
@@ -43,7 +43,7 @@ def make_policy(spec: str):  # noqa: ANN201 - a rollout.Policy
         raise ValueError(f"--policy must be oracle, random or an existing checkpoint file; {spec!r} is none of these")
     from trainers.train_cli import make_checkpoint_policy
 
-    return make_checkpoint_policy(path)
+    return make_checkpoint_policy(path, avoid_loops=avoid_loops)
 
 
 def cmd_tasks(args: argparse.Namespace) -> int:
@@ -66,7 +66,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     """Evaluate a policy; with --json print one JSON object."""
     from trainers.rollout import run_episodes
 
-    policy = make_policy(args.policy)
+    policy = make_policy(args.policy, avoid_loops=args.avoid_loops)
     env = _make_env(args.task, args.form, args.spec, element_cap=args.element_cap)
     try:
         with tqdm(total=args.episodes, desc=f"eval {env.unwrapped.task.name}", unit="ep", disable=None, file=sys.stderr) as bar:
@@ -143,6 +143,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("eval", help="evaluate a policy (oracle, random or a checkpoint)")
     _add_task_arguments(p)
     p.add_argument("--policy", default="oracle", help="oracle, random, or a checkpoint path")
+    p.add_argument("--avoid-loops", action="store_true",
+                   help="a checkpoint acts without repeating an action in a page state it has been in this episode "
+                   "(on anyway when it was trained with --avoid-loops)")
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--seed", type=int, default=0, help="episode i uses seed SEED+i")
     p.add_argument("--element-cap", type=int, default=100)

@@ -63,6 +63,8 @@ class DQNConfig:
     """Greedy action: argmax of the composite Q (what the max target assumes) or level by level (paper section 3)."""
     avoid_noops: bool = False
     """Never repeat, within an episode, an action that left the page unchanged in the same state (acting only)."""
+    avoid_loops: bool = False
+    """Never take, within an episode, an action already taken in the same page state (acting only; implies avoid_noops)."""
     double_q: bool = True
     """Pick next actions with the online net, value them with the target net."""
     eval_interval: int = 1000

@@ -372,7 +372,13 @@ class Trainer:
                 obs, info = self._reset_grouped(envs, {env: plans[env]}, seeds)[env]
             episodes[env] = Episode(enc=self.encode(obs), potential=float(info["potential"]), level=plans[env][1],
                                     nstep=NStepAccumulator(self.dqn.n_steps, self.dqn.gamma),
-                                    noops=NoopMemory() if self.dqn.avoid_noops else None, key=page_key(obs))
+                                    noops=self._noop_memory(), key=page_key(obs))
+
+    def _noop_memory(self) -> NoopMemory | None:
+        """A new episode's no-op (or loop) memory, when the config asks for one."""
+        if self.dqn.avoid_loops or self.dqn.avoid_noops:
+            return NoopMemory(loops=self.dqn.avoid_loops)
+        return None
 
     def _reset_grouped(self, envs: SingleEnv | VectorEnvs, plans: dict[int, tuple[dict, float]],
                        seeds: dict[int, int]) -> dict[int, tuple[dict, dict]]:
@@ -389,7 +395,7 @@ class Trainer:
     def evaluate(self, env: gymnasium.Env) -> dict[str, Any]:
         """Greedy evaluation on the held-out seeds; logs ``eval/*``."""
         policy = GreedyPolicy(self.model, self.vocab, self.model_config, greedy=self.dqn.greedy,
-                              avoid_noops=self.dqn.avoid_noops)
+                              avoid_noops=self.dqn.avoid_noops, avoid_loops=self.dqn.avoid_loops)
         with self.timers.time("eval"):
             result = run_episodes(env, policy, self.dqn.eval_episodes, EVAL_SEED_BASE)
         self.last_eval = {k: v for k, v in result.items() if k != "per_episode"} | {"global_step": self.global_step}

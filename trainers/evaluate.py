@@ -45,6 +45,7 @@ class GreedyPolicy:
             "hierarchical" (element, then kind, then field; paper section 3).
         avoid_noops: skip actions that left the page unchanged in the same state earlier in
             the episode (``agent.NoopMemory``; composite greedy only).
+        avoid_loops: skip every action already taken in the same state this episode.
     """
 
     def __init__(
@@ -56,6 +57,7 @@ class GreedyPolicy:
         task: str | None = None,
         greedy: str = "composite",
         avoid_noops: bool = False,
+        avoid_loops: bool = False,
     ) -> None:
         """Wrap the network."""
         if greedy not in ("composite", "hierarchical"):
@@ -66,7 +68,7 @@ class GreedyPolicy:
         self.name = name
         self.task = task
         self.greedy = greedy
-        self.noops = NoopMemory() if avoid_noops else None
+        self.noops = NoopMemory(loops=avoid_loops) if avoid_noops or avoid_loops else None
 
     @torch.no_grad()
     def q_values(self, obs: dict) -> QOutput:
@@ -106,15 +108,19 @@ class GreedyPolicy:
         return action
 
 
-def make_checkpoint_policy(path: str | os.PathLike) -> GreedyPolicy:
+def make_checkpoint_policy(path: str | os.PathLike, avoid_loops: bool = False) -> GreedyPolicy:
     """Load a checkpoint as a greedy policy for ``qweb eval --policy PATH``.
+
+    ``avoid_loops`` turns the loop memory on even when the run was trained without it (a
+    choice of how to act, like the greedy mode; ``qweb eval --avoid-loops``).
 
     Raises:
         trainers.checkpoint.CheckpointError: when the checkpoint cannot be used.
     """
     loaded = load_policy(path)
     return GreedyPolicy(loaded.model, loaded.vocab, loaded.config, name=str(path), task=loaded.task,
-                        greedy=loaded.greedy, avoid_noops=loaded.avoid_noops)
+                        greedy=loaded.greedy, avoid_noops=loaded.avoid_noops,
+                        avoid_loops=loaded.avoid_loops or avoid_loops)
 
 
 def evaluate_checkpoint(env: Any, path: str | os.PathLike, episodes: int, seed: int) -> dict:

@@ -237,7 +237,7 @@ class MetaTrainer(Trainer):
         if self._original is None:
             self._original = gymnasium.make(env_id(self.base_task), element_cap=self._element_cap)
         policy = GreedyPolicy(self.model, self.vocab, self.model_config, greedy=self.dqn.greedy,
-                              avoid_noops=self.dqn.avoid_noops)
+                              avoid_noops=self.dqn.avoid_noops, avoid_loops=self.dqn.avoid_loops)
         n = self.dqn.eval_episodes
         with self.timers.time("eval"):
             meta = run_episodes(env, policy, n, EVAL_SEED_BASE)

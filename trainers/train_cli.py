@@ -149,16 +149,18 @@ def add_record_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``qweb record``."""
     _add(parser, "--task", required=True, help="task name")
     _add(parser, "--policy", required=True, help="oracle, random, or a checkpoint path")
+    _add(parser, "--avoid-loops", action="store_true",
+         help="a checkpoint acts without repeating an action in a page state it has been in this episode")
     _add(parser, "--episodes", type=int, default=3, help="episodes to record (default: 3)")
     _add(parser, "--out", required=True, help="output folder")
     _add(parser, "--seed", type=int, default=0, help="episode i uses seed SEED+i (default: 0)")
     _add(parser, "--element-cap", type=int, default=100, help="most DOM elements observed (default: 100)")
 
 
-def _record_policy(spec: str) -> object:
+def _record_policy(spec: str, avoid_loops: bool = False) -> object:
     from trainers.cli import make_policy  # one parser of --policy for eval and record
 
-    return make_policy(spec)
+    return make_policy(spec, avoid_loops=avoid_loops)
 
 
 def run_record(args: argparse.Namespace) -> int:
@@ -166,7 +168,7 @@ def run_record(args: argparse.Namespace) -> int:
     from browser_env import make_env
     from trainers.record import record
 
-    policy = _record_policy(args.policy)
+    policy = _record_policy(args.policy, getattr(args, "avoid_loops", False))
     env = make_env(args.task, element_cap=getattr(args, "element_cap", 100))
     try:
         results = record(env, policy, args.episodes, args.out, seed=args.seed)

@@ -56,3 +56,13 @@ def test_page_key_sees_values_and_flags_but_not_boxes() -> None:
     assert page_key(typed) != page_key(obs)
     focused = {**obs, "elements": tuple({**e, "focused": 1} if i == 2 else e for i, e in enumerate(obs["elements"]))}
     assert page_key(focused) != page_key(obs)
+
+
+def test_loop_memory_skips_any_action_already_taken_in_that_state() -> None:
+    mem, q = NoopMemory(loops=True), q_output()
+    mem.acted(7, (0, 0, 0))
+    mem.observe(8)  # the page changed (a menu opened, say) ...
+    mem.acted(8, (1, 0, 0))
+    mem.observe(7)  # ... and the next action closed it again: back in state 7
+    assert best_composite_actions(mem.exclude(q, 7))[0].tolist() == [1, 1, 1]
+    assert NoopMemory().exclude(q, 7) is q  # the plain memory knows nothing of state 7
