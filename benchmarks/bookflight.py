@@ -7,6 +7,7 @@ pieces) and one row of results/bookflight.md; the json keeps every row. A row is
 
     qweb train --task book-flight-form --steps N --out runs/bookflight/V --seed 0 <flags of V>
     qweb eval --task book-flight-form --policy runs/bookflight/V/checkpoint.pt --episodes 200 --seed 10000000 --json
+    (and the same with --avoid-loops: the greedy policy never repeats an action in a page state)
 
 Every variant shares ``COMMON`` (the learner settings that made login-user learn, README);
 the variant adds the paper's parts: SE shallow encoding, AR augmented reward, CI warm-start
@@ -64,6 +65,8 @@ def run_variant(variant: str, steps: int, runs: Path, extra: list[str]) -> dict:
     env = make_env(TASK)
     try:
         ev = run_episodes(env, make_checkpoint_policy(out / "checkpoint.pt"), EVAL_EPISODES, EVAL_SEED)
+        ev_loops = run_episodes(env, make_checkpoint_policy(out / "checkpoint.pt", avoid_loops=True), EVAL_EPISODES,
+                                EVAL_SEED)
     finally:
         env.close()
     summary = json.loads((out / "summary.json").read_text())
@@ -74,6 +77,7 @@ def run_variant(variant: str, steps: int, runs: Path, extra: list[str]) -> dict:
     return {
         "variant": variant, "name": name, "flags": " ".join([*COMMON, *flags, *extra]), "steps": steps,
         "episodes": summary.get("episodes"), "success": ev["success_rate"], "mean_steps": ev["mean_steps"],
+        "success_avoid_loops": ev_loops["success_rate"],
         "train_seconds": round(wall, 1), "paper": paper,
         "reach_99": first_reaching(metrics, 0.99), "reach_paper": first_reaching(metrics, paper / 100) if paper else None,
         "time": time_split, "time_share": {k: round(v / total, 3) for k, v in time_split.items()},
@@ -90,18 +94,19 @@ def write_table(rows: list[dict], out: Path) -> None:
         "Reproduce a row: `python benchmarks/bookflight.py --variant V --steps N` (trains runs/bookflight/V, "
         "resuming it if present, then evaluates seeds 10000000..10000199). Shared flags: `" + " ".join(COMMON) + "`.",
         "",
-        "| variant | flags beyond shared | env steps | episodes | train wall-clock (s) | success % | paper % | "
-        "first eval >= 99% (step, s) | browser / encode / act / update share |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| variant | flags beyond shared | env steps | episodes | train wall-clock (s) | success % | "
+        "success % with --avoid-loops | paper % | first eval >= 99% (step, s) | browser / encode / act / update share |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         flags = " ".join(VARIANTS[r["variant"]][1]) or "(none)"
         reach = r.get("reach_99")
         reach_text = f"{reach['step']}, {reach['wall_seconds']:.0f}" if reach else "not reached"
         share = r.get("time_share", {})
+        loops = f"{100 * r['success_avoid_loops']:.1f}" if r.get("success_avoid_loops") is not None else ""
         split = " / ".join(f"{100 * share.get(k, 0):.0f}%" for k in ("env", "encode", "act", "update"))
         lines.append(f"| {r['name']} | {flags} | {r['steps']} | {r['episodes']} | {r['train_seconds']} | "
-                     f"{100 * r['success']:.1f} | {r['paper']} | {reach_text} | {split} |")
+                     f"{100 * r['success']:.1f} | {loops} | {r['paper']} | {reach_text} | {split} |")
     lines += ["", "Time shares are of the run's timed wall-clock (browser steps and resets, observation encoding, "
               "action selection, network updates; checkpoints and evaluations make up the rest)."]
     (out / "bookflight.md").write_text("\n".join(lines) + "\n")

@@ -30,7 +30,7 @@ FLAGS = ["--shallow", "--min-word-count", "3", "--n-steps", "3", "--value-clip",
 """QWeb+SE with the learner settings of benchmarks/bookflight.py (the dense reward is always on)."""
 
 
-def evaluate(env_id: str, checkpoint: Path) -> dict:
+def evaluate(env_id: str, checkpoint: Path, avoid_loops: bool = False) -> dict:
     """Greedy success of the checkpoint on the held-out seeds of one env."""
     import gymnasium
 
@@ -39,7 +39,8 @@ def evaluate(env_id: str, checkpoint: Path) -> dict:
 
     env = gymnasium.make(env_id)
     try:
-        result = run_episodes(env, make_checkpoint_policy(checkpoint), EVAL_EPISODES, EVAL_SEED)
+        result = run_episodes(env, make_checkpoint_policy(checkpoint, avoid_loops=avoid_loops), EVAL_EPISODES,
+                              EVAL_SEED)
     finally:
         env.close()
     return {k: v for k, v in result.items() if k != "per_episode"}
@@ -69,12 +70,15 @@ def main() -> None:
     ckpt = run / "checkpoint.pt"
     meta = evaluate(env_id(meta_task(TASK)), ckpt)
     original = evaluate(env_id(TASK), ckpt)
+    meta_loops = evaluate(env_id(meta_task(TASK)), ckpt, avoid_loops=True)
+    original_loops = evaluate(env_id(TASK), ckpt, avoid_loops=True)
     summary = json.loads((run / "summary.json").read_text())
     metrics = [json.loads(x) for x in (run / "metrics.jsonl").read_text().splitlines() if x.strip()]
     wall = max((m.get("time/wall_seconds") or 0) for m in metrics)
     row = {"steps": args.steps, "episodes": summary.get("episodes"), "train_seconds": round(wall, 1),
            "flags": " ".join([*FLAGS, *extra]), "inet": args.inet, "meta_success": meta["success_rate"],
-           "original_success": original["success_rate"], "meta_mean_steps": meta["mean_steps"],
+           "original_success": original["success_rate"],
+           "meta_success_avoid_loops": meta_loops["success_rate"], "original_success_avoid_loops": original_loops["success_rate"], "meta_mean_steps": meta["mean_steps"],
            "original_mean_steps": original["mean_steps"], "time": summary.get("time", {})}
     out = Path(args.out)
     out.mkdir(exist_ok=True)
@@ -89,10 +93,12 @@ def main() -> None:
         "",
         f"Flags: `{row['flags']}`. Greedy success on {EVAL_EPISODES} held-out seeds.",
         "",
-        "| tested on | success % | mean steps | paper % |",
-        "|---|---|---|---|",
-        f"| INET-generated instructions (meta env) | {100 * meta['success_rate']:.1f} | {meta['mean_steps']:.2f} | 96 |",
-        f"| original environment | {100 * original['success_rate']:.1f} | {original['mean_steps']:.2f} | 99 |",
+        "| tested on | success % | mean steps | success % with --avoid-loops | paper % |",
+        "|---|---|---|---|---|",
+        f"| INET-generated instructions (meta env) | {100 * meta['success_rate']:.1f} | {meta['mean_steps']:.2f} | "
+        f"{100 * meta_loops['success_rate']:.1f} | 96 |",
+        f"| original environment | {100 * original['success_rate']:.1f} | {original['mean_steps']:.2f} | "
+        f"{100 * original_loops['success_rate']:.1f} | 99 |",
         "",
         f"Training: {args.steps} env steps, {row['episodes']} episodes, {row['train_seconds']} s wall-clock.",
     ]
