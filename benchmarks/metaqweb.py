@@ -78,7 +78,8 @@ def main() -> None:
     row = {"steps": args.steps, "episodes": summary.get("episodes"), "train_seconds": round(wall, 1),
            "flags": " ".join([*FLAGS, *extra]), "inet": args.inet, "meta_success": meta["success_rate"],
            "original_success": original["success_rate"],
-           "meta_success_avoid_loops": meta_loops["success_rate"], "original_success_avoid_loops": original_loops["success_rate"], "meta_mean_steps": meta["mean_steps"],
+           "meta_success_avoid_loops": meta_loops["success_rate"],
+           "original_success_avoid_loops": original_loops["success_rate"], "meta_mean_steps": meta["mean_steps"],
            "original_mean_steps": original["mean_steps"], "time": summary.get("time", {})}
     out = Path(args.out)
     out.mkdir(exist_ok=True)
