@@ -4,7 +4,10 @@ Usage:
     python benchmarks/profile_train.py profile [--rows TASK:STEPS[:FLAG,FLAG...] ...]
     python benchmarks/profile_train.py tradeoff [--task enter-text --steps 1000 --seeds 0 1 --grid 1x32 2x32 ...]
     python benchmarks/profile_train.py encoder        # td_update cost by encoder size, on the first profile run's replay
+    python benchmarks/profile_train.py compare --against COMMIT [--run RUN]   # td_update of COMMIT and of this tree
     python benchmarks/profile_train.py report [--baseline OTHER.json]
+
+The exact commands behind the committed results are ``COMMANDS`` below (also printed in the file).
 
 Every section appends its rows to results/train_profile.json and rewrites results/train_profile.md.
 A profile row is one run of
