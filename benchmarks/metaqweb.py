@@ -30,14 +30,14 @@ FLAGS = ["--shallow", "--min-word-count", "3", "--n-steps", "3", "--value-clip",
 """QWeb+SE with the learner settings of benchmarks/bookflight.py (the dense reward is always on)."""
 
 
-def evaluate(env_id: str, checkpoint: Path, avoid_loops: bool = False) -> dict:
+def evaluate(env_id: str, checkpoint: Path, avoid_loops: bool = False, **env_kwargs: object) -> dict:
     """Greedy success of the checkpoint on the held-out seeds of one env."""
     import gymnasium
 
     from trainers.evaluate import make_checkpoint_policy
     from trainers.rollout import run_episodes
 
-    env = gymnasium.make(env_id)
+    env = gymnasium.make(env_id, **env_kwargs)
     try:
         result = run_episodes(env, make_checkpoint_policy(checkpoint, avoid_loops=avoid_loops), EVAL_EPISODES,
                               EVAL_SEED)
@@ -68,9 +68,12 @@ def main() -> None:
     from trainers.meta import meta_task
 
     ckpt = run / "checkpoint.pt"
-    meta = evaluate(env_id(meta_task(TASK)), ckpt)
+    from trainers.inet_trainer import load_inet
+
+    inet = load_inet(args.inet).instructor
+    meta = evaluate(env_id(meta_task(TASK)), ckpt, inet=inet)
     original = evaluate(env_id(TASK), ckpt)
-    meta_loops = evaluate(env_id(meta_task(TASK)), ckpt, avoid_loops=True)
+    meta_loops = evaluate(env_id(meta_task(TASK)), ckpt, avoid_loops=True, inet=inet)
     original_loops = evaluate(env_id(TASK), ckpt, avoid_loops=True)
     summary = json.loads((run / "summary.json").read_text())
     metrics = [json.loads(x) for x in (run / "metrics.jsonl").read_text().splitlines() if x.strip()]
