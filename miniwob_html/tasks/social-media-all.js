@@ -1,17 +1,26 @@
-// social-media-all: a feed of 3-6 posts; each shows a display name, an @handle,
+// social-media-all: a feed of 4-7 posts; each shows a display name, an @handle,
 // body text and four action buttons (Reply, Retweet, Like, Share). A button
 // toggles on click: class "replied"/"retweeted"/"liked"/"shared" and
-// aria-pressed="true" are added, a second click removes them again.
+// aria-pressed="true" are added and its label becomes Replied/Retweeted/Liked/
+// Shared; a second click turns it off again.
 // Instruction: 'Click <button> on all posts by @<user> and then click Submit.'
 // Fields: `button` (reply, retweet, like or share), `user` (the handle, without @).
-// 1-3 posts are by the user, the rest by others (one of them may share the
-// user's first name). Submit ends the episode; success iff every post by the
+// 2 to n-1 of the n posts are by the user, the rest by others (one of them may
+// share the user's first name). Submit ends the episode; success iff every post by the
 // user has that button on and no other post has it on (other buttons don't matter).
+//
+// Layout: name, handle, body and the four buttons are all direct children of the
+// post. The shallow encoding compares each element with the instruction and
+// appends the mean over its siblings (paper section 4.1); with the handle beside
+// the buttons, a button "knows" from its siblings whether its post is by the user,
+// and the relabelled pressed button no longer matches the `button` value, so
+// "the named button of a post by the user, still off" is visible word for word.
 (function () {
   const S = window.QWEB_SOCIAL;
   const ACTIONS = ['reply', 'retweet', 'like', 'share'];
   const ON = { reply: 'replied', retweet: 'retweeted', like: 'liked', share: 'shared' };
   const LABEL = { reply: 'Reply', retweet: 'Retweet', like: 'Like', share: 'Share' };
+  const LABEL_ON = { reply: 'Replied', retweet: 'Retweeted', like: 'Liked', share: 'Shared' };
   const style = document.createElement('style');
   style.textContent = [
     '#feed { font-size: 11px; line-height: 13px; }',
@@ -19,7 +28,7 @@
     '#feed .name { font-weight: bold; margin-right: 4px; }',
     '#feed .handle { color: #678; }',
     '#feed .body { margin: 1px 0; }',
-    '#feed .actions button { font-size: 10px; padding: 0 4px; margin: 0 6px 0 0; background: #f4f6f8;',
+    '#feed .post button { font-size: 10px; padding: 0 4px; margin: 0 6px 0 0; background: #f4f6f8;',
     '  border: 1px solid #ccd; border-radius: 3px; color: #456; }',
     '#feed button.replied { background: #cde7ff; color: #036; }',
     '#feed button.retweeted { background: #cfc; color: #060; }',
@@ -47,27 +56,26 @@
     const on = !btn.classList.contains(ON[action]);
     btn.classList.toggle(ON[action], on);
     btn.setAttribute('aria-pressed', on ? 'true' : 'false');
+    btn.textContent = on ? LABEL_ON[action] : LABEL[action];
+  }
+
+  function span(cls, text) {
+    const el = document.createElement('span');
+    el.className = cls;
+    el.textContent = text;
+    return el;
   }
 
   function renderPost(post, i, feed) {
     const div = document.createElement('div');
     div.className = 'post';
     div.id = 'p' + i;
-    const head = document.createElement('div');
-    head.className = 'head';
-    const name = document.createElement('span');
-    name.className = 'name';
-    name.textContent = post.user.name;
-    const handle = document.createElement('span');
-    handle.className = 'handle';
-    handle.textContent = '@' + post.user.handle;
-    head.appendChild(name);
-    head.appendChild(handle);
+    div.appendChild(span('name', post.user.name));
+    div.appendChild(span('handle', '@' + post.user.handle));
     const body = document.createElement('div');
     body.className = 'body';
     body.textContent = post.text;
-    const bar = document.createElement('div');
-    bar.className = 'actions';
+    div.appendChild(body);
     for (const action of ACTIONS) {
       const b = document.createElement('button');
       b.id = 'p' + i + '-' + action;
@@ -75,18 +83,16 @@
       b.textContent = LABEL[action];
       b.setAttribute('aria-pressed', 'false');
       b.addEventListener('click', function () { toggle(b, action); });
-      bar.appendChild(b);
+      div.appendChild(b);
     }
-    div.appendChild(head);
-    div.appendChild(body);
-    div.appendChild(bar);
     feed.appendChild(div);
   }
 
   QWEB.defineTask({
     setup: function (rng, area) {
-      const n = rng.int(3, 7);
-      const k = rng.int(1, Math.min(3, n - 1) + 1);
+      // 2 to n-1 posts are by the user (about 60% of them on average): 3-7 clicks.
+      const n = rng.int(4, 8);
+      const k = rng.int(2, n);
       const action = rng.choice(ACTIONS);
       const target = makeUser(rng);
       // Other authors: distinct handles; sometimes one shares the target's first name.
