@@ -11,7 +11,11 @@ visited too, right after the element that revealed them:
   clicked instead;
 - a member of a group whose values depend on each other (radio buttons of one name, the
   items of a list or menu, the day buttons of a calendar: leaf siblings of one tag) is
-  clicked for one random member only, and the whole group counts as visited;
+  clicked for one random member only, and the whole group counts as visited; a group that
+  typing revealed (an autocomplete menu) is, with probability ``leave_typed``, left alone,
+  so that the box keeps the typed name (what a user who does not pick from the menu leaves;
+  without it every goal would name airports by their full menu label, never as the page's
+  own instructions do);
 - any other actionable element (visible, and a leaf or interactive) is clicked;
 - containers and hidden elements are visited without an action, and a submit-like button
   (type submit, or a label such as Submit / Search / OK) is never clicked: it would end the
@@ -62,6 +66,8 @@ def knowledge_source(name: str) -> tuple[str, ...]:
     """
     if name.startswith("airport_"):
         airports = _js_array("QWEB_AIRPORTS", "airports.js")  # [[code, city, region], ...]
+        if name == "airport_names":  # each airport by its city and by its code, as the page's instructions name it
+            return tuple(name for code, city, _ in airports for name in (city, code))
         column = {"airport_codes": 0, "airport_cities": 1}.get(name)
         if name == "airport_labels":
             return tuple(f"{city}, {region} ({code})" for code, city, region in airports)
@@ -156,7 +162,8 @@ def _act(env: Any, i: int, text: str | None) -> tuple[dict, dict, bool, dict]:
     return obs, action, terminated or truncated, info
 
 
-def run_rrnd(env: Any, obs: dict, rng: np.random.Generator, knowledge: dict[str, tuple[str, ...]]) -> RRNDResult:
+def run_rrnd(env: Any, obs: dict, rng: np.random.Generator, knowledge: dict[str, tuple[str, ...]],
+             leave_typed: float = 0.5) -> RRNDResult:
     """Run RRND from the current page state ``obs`` (just after ``env.reset``).
 
     Args:
@@ -164,6 +171,7 @@ def run_rrnd(env: Any, obs: dict, rng: np.random.Generator, knowledge: dict[str,
         obs: its current observation.
         rng: source of the random choices.
         knowledge: key -> values to type (``task_knowledge``).
+        leave_typed: probability of leaving a group that typing revealed unclicked (module docstring).
 
     Returns:
         The goal tree and the trajectory.
@@ -171,6 +179,7 @@ def run_rrnd(env: Any, obs: dict, rng: np.random.Generator, knowledge: dict[str,
     result = RRNDResult(goal=obs["elements"])
     keys = list(knowledge)
     elements = obs["elements"]
+    revealed: set[int] = set()  # refs that the last successful type action made appear
     while True:
         todo = [i for i, el in enumerate(elements) if el["ref"] not in result.visited]
         if not todo:
@@ -182,6 +191,8 @@ def run_rrnd(env: Any, obs: dict, rng: np.random.Generator, knowledge: dict[str,
             continue
         group = group_of(i, elements)
         result.visited.update(elements[j]["ref"] for j in group)
+        if all(elements[j]["ref"] in revealed for j in group) and rng.random() < leave_typed:
+            continue
         i = group[int(rng.integers(len(group)))]
         text = None
         if takes_text(elements[i]) and keys:
@@ -191,7 +202,9 @@ def run_rrnd(env: Any, obs: dict, rng: np.random.Generator, knowledge: dict[str,
         obs, action, ended, _ = _act(env, i, text)
         result.acted.append(before[i]["ref"])
         result.trajectory.append((before, action, text if action["kind"] == 1 else None))
+        refs_before = {e["ref"] for e in before}
         elements = obs["elements"]
+        revealed = {e["ref"] for e in elements if e["ref"] not in refs_before} if action["kind"] == 1 else set()
         if ended:
             result.ended = True
             logger.info("RRND: the page ended the episode after %d actions", len(result.acted))

@@ -22,7 +22,7 @@ TASK = "book-flight-form"
 def test_knowledge_of_book_flight_comes_from_the_airport_list():
     knowledge = task_knowledge(TASK)
     assert set(knowledge) == {"from", "to", "date"}
-    assert len(knowledge["from"]) == 913 and "San Francisco" in knowledge["from"]
+    assert len(knowledge["from"]) == 2 * 913 and {"San Francisco", "SFO"} <= set(knowledge["from"])
     assert len(knowledge_source("january_2026_dates")) == 31
     with pytest.raises(ValueError):
         knowledge_source("nope")
@@ -47,10 +47,11 @@ def test_groups_submit_and_locators():
 def test_rrnd_visits_every_element_once_and_never_submits():
     env = make_env(TASK)
     try:
-        for seed in range(3):
+        names = set(task_knowledge(TASK)["from"])
+        for seed, leave_typed in ((0, 0.0), (1, 0.0), (2, 1.0), (3, 1.0)):
             obs, _ = env.reset(seed=seed)
             seen = {e["ref"] for e in obs["elements"]}
-            result = run_rrnd(env, obs, np.random.default_rng(seed), task_knowledge(TASK))
+            result = run_rrnd(env, obs, np.random.default_rng(seed), task_knowledge(TASK), leave_typed=leave_typed)
             for before, _, _ in result.trajectory:
                 seen |= {e["ref"] for e in before}
             seen |= {e["ref"] for e in result.goal}
@@ -61,7 +62,10 @@ def test_rrnd_visits_every_element_once_and_never_submits():
             assert not any(e["id"] == "search" for e in clicked)
             values = {e["id"]: e["value"] for e in result.goal if e["tag"] == "input"}
             assert all(values[k] for k in ("flight-from", "flight-to", "datepicker")), values
-            assert values["flight-from"].endswith(")")  # a menu entry was picked after typing a city
+            if leave_typed == 0.0:  # a menu entry was picked after typing a city or code
+                assert values["flight-from"].endswith(")"), values
+            else:  # the menu was left alone: the box keeps the typed name
+                assert values["flight-from"] in names and values["flight-to"] in names, values
     finally:
         env.close()
 
