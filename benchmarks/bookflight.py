@@ -21,8 +21,9 @@ import argparse
 import json
 from pathlib import Path
 
+from browser_env import env_id
 from trainers.bench import machine
-from trainers.cli import main as qweb
+from trainers.experiment import evaluate_checkpoint, read_run, train_run
 
 TASK = "book-flight-form"
 EVAL_SEED = 10_000_000
@@ -40,47 +41,22 @@ VARIANTS = {
 """Variant -> (name in the paper's figure, flags beyond COMMON, paper's success %)."""
 
 
-def first_reaching(metrics: list[dict], target: float) -> dict | None:
-    """The first training evaluation whose success is at least ``target`` (step and wall-clock)."""
-    for m in metrics:
-        if m.get("eval/success_rate") is not None and m["eval/success_rate"] >= target:
-            return {"step": m["global_step"], "wall_seconds": m.get("time/wall_seconds")}
-    return None
-
-
 def run_variant(variant: str, steps: int, runs: Path, extra: list[str]) -> dict:
     """Train (or continue) one variant to ``steps`` env steps and evaluate it greedily."""
     name, flags, paper = VARIANTS[variant]
     out = runs / variant
-    argv = ["train", "--task", TASK, "--steps", str(steps), "--out", str(out), "--seed", "0", "--no-progress",
-            *COMMON, *flags, *extra]
-    if (out / "checkpoint.pt").exists():
-        argv.append("--resume")
-    if qweb(argv) != 0:
-        raise SystemExit(f"training {variant} failed")
-    from browser_env import make_env
-    from trainers.evaluate import make_checkpoint_policy
-    from trainers.rollout import run_episodes
-
-    env = make_env(TASK)
-    try:
-        ev = run_episodes(env, make_checkpoint_policy(out / "checkpoint.pt"), EVAL_EPISODES, EVAL_SEED)
-        ev_loops = run_episodes(env, make_checkpoint_policy(out / "checkpoint.pt", avoid_loops=True), EVAL_EPISODES,
-                                EVAL_SEED)
-    finally:
-        env.close()
-    summary = json.loads((out / "summary.json").read_text())
-    metrics = [json.loads(x) for x in (out / "metrics.jsonl").read_text().splitlines() if x.strip()]
-    wall = max((m.get("time/wall_seconds") or 0) for m in metrics)
-    time_split = summary.get("time", {})
-    total = sum(time_split.values()) or 1.0
+    train_run(["--task", TASK, "--steps", str(steps), "--seed", "0", "--no-progress", *COMMON, *flags, *extra], out)
+    ckpt = out / "checkpoint.pt"
+    ev = evaluate_checkpoint(env_id(TASK), ckpt, EVAL_EPISODES, EVAL_SEED)
+    ev_loops = evaluate_checkpoint(env_id(TASK), ckpt, EVAL_EPISODES, EVAL_SEED, avoid_loops=True)
+    log = read_run(out)
     return {
         "variant": variant, "name": name, "flags": " ".join([*COMMON, *flags, *extra]), "steps": steps,
-        "episodes": summary.get("episodes"), "success": ev["success_rate"], "mean_steps": ev["mean_steps"],
+        "episodes": log.summary.get("episodes"), "success": ev["success_rate"], "mean_steps": ev["mean_steps"],
         "success_avoid_loops": ev_loops["success_rate"],
-        "train_seconds": round(wall, 1), "paper": paper,
-        "reach_99": first_reaching(metrics, 0.99), "reach_paper": first_reaching(metrics, paper / 100) if paper else None,
-        "time": time_split, "time_share": {k: round(v / total, 3) for k, v in time_split.items()},
+        "train_seconds": round(log.wall_seconds, 1), "paper": paper,
+        "reach_99": log.first_reaching(0.99), "reach_paper": log.first_reaching(paper / 100) if paper else None,
+        "time": log.summary.get("time", {}), "time_share": log.time_share,
     }
 
 

@@ -19,8 +19,9 @@ import argparse
 import json
 from pathlib import Path
 
+from browser_env import env_id
 from trainers.bench import machine
-from trainers.cli import main as qweb
+from trainers.experiment import evaluate_checkpoint, read_run, train_run
 
 TASK = "book-flight-form"
 EVAL_SEED = 10_000_000
@@ -28,22 +29,6 @@ EVAL_EPISODES = 200
 FLAGS = ["--shallow", "--min-word-count", "3", "--n-steps", "3", "--value-clip", "1", "--centered-heads",
          "--value-match", "--exploration-fraction", "0.5", "--avoid-noops"]
 """QWeb+SE with the learner settings of benchmarks/bookflight.py (the dense reward is always on)."""
-
-
-def evaluate(env_id: str, checkpoint: Path, avoid_loops: bool = False, **env_kwargs: object) -> dict:
-    """Greedy success of the checkpoint on the held-out seeds of one env."""
-    import gymnasium
-
-    from trainers.evaluate import make_checkpoint_policy
-    from trainers.rollout import run_episodes
-
-    env = gymnasium.make(env_id, **env_kwargs)
-    try:
-        result = run_episodes(env, make_checkpoint_policy(checkpoint, avoid_loops=avoid_loops), EVAL_EPISODES,
-                              EVAL_SEED)
-    finally:
-        env.close()
-    return {k: v for k, v in result.items() if k != "per_episode"}
 
 
 def main() -> None:
@@ -57,33 +42,26 @@ def main() -> None:
     args = ap.parse_args()
     run = Path(args.runs)
     extra = [x for x in args.extra.split(",") if x]
-    argv = ["train", "--trainer", "meta", "--inet", args.inet, "--task", TASK, "--steps", str(args.steps),
-            "--out", str(run), "--seed", "0", "--no-progress", *FLAGS, *extra]
-    if (run / "checkpoint.pt").exists():
-        argv.append("--resume")
-    if qweb(argv) != 0:
-        raise SystemExit("meta-training failed")
+    train_run(["--trainer", "meta", "--inet", args.inet, "--task", TASK, "--steps", str(args.steps), "--seed", "0",
+               "--no-progress", *FLAGS, *extra], run)
     import trainers.meta  # noqa: F401 - registers qweb/meta.<task>-v0
-    from browser_env import env_id
+    from trainers.inet_trainer import load_inet
     from trainers.meta import meta_task
 
     ckpt = run / "checkpoint.pt"
-    from trainers.inet_trainer import load_inet
-
     inet = load_inet(args.inet).instructor
-    meta = evaluate(env_id(meta_task(TASK)), ckpt, inet=inet)
-    original = evaluate(env_id(TASK), ckpt)
-    meta_loops = evaluate(env_id(meta_task(TASK)), ckpt, avoid_loops=True, inet=inet)
-    original_loops = evaluate(env_id(TASK), ckpt, avoid_loops=True)
-    summary = json.loads((run / "summary.json").read_text())
-    metrics = [json.loads(x) for x in (run / "metrics.jsonl").read_text().splitlines() if x.strip()]
-    wall = max((m.get("time/wall_seconds") or 0) for m in metrics)
-    row = {"steps": args.steps, "episodes": summary.get("episodes"), "train_seconds": round(wall, 1),
+    meta_id, original_id = env_id(meta_task(TASK)), env_id(TASK)
+    meta = evaluate_checkpoint(meta_id, ckpt, EVAL_EPISODES, EVAL_SEED, inet=inet)
+    original = evaluate_checkpoint(original_id, ckpt, EVAL_EPISODES, EVAL_SEED)
+    meta_loops = evaluate_checkpoint(meta_id, ckpt, EVAL_EPISODES, EVAL_SEED, avoid_loops=True, inet=inet)
+    original_loops = evaluate_checkpoint(original_id, ckpt, EVAL_EPISODES, EVAL_SEED, avoid_loops=True)
+    log = read_run(run)
+    row = {"steps": args.steps, "episodes": log.summary.get("episodes"), "train_seconds": round(log.wall_seconds, 1),
            "flags": " ".join([*FLAGS, *extra]), "inet": args.inet, "meta_success": meta["success_rate"],
            "original_success": original["success_rate"],
            "meta_success_avoid_loops": meta_loops["success_rate"],
            "original_success_avoid_loops": original_loops["success_rate"], "meta_mean_steps": meta["mean_steps"],
-           "original_mean_steps": original["mean_steps"], "time": summary.get("time", {})}
+           "original_mean_steps": original["mean_steps"], "time": log.summary.get("time", {})}
     out = Path(args.out)
     out.mkdir(exist_ok=True)
     (out / "metaqweb.json").write_text(json.dumps({"machine": machine(), "row": row}, indent=1) + "\n")

@@ -38,8 +38,10 @@ from typing import Any
 
 import torch
 
+from browser_env import env_id
 from trainers.bench import machine
 from trainers.cli import main as qweb
+from trainers.experiment import evaluate_checkpoint, read_run
 
 EVAL_SEED = 10_000_000
 PROFILE_ROWS = [
@@ -243,21 +245,13 @@ def run_tradeoff(task: str, steps: int, config: str, seed: int, runs: Path, extr
     flags = ["--train-freq", str(freq), "--batch-size", str(batch), "--eval-interval", str(TRADEOFF_EVAL_INTERVAL), *extra]
     out = runs / "-".join(["tradeoff", task, str(steps), config, *(f.lstrip("-") for f in extra), f"s{seed}"])
     wall = train(task, steps, flags, out, seed)
-    from browser_env import make_env
     from trainers.checkpoint import load_checkpoint
-    from trainers.evaluate import make_checkpoint_policy
-    from trainers.rollout import run_episodes
 
-    env = make_env(task)
-    try:
-        ev = run_episodes(env, make_checkpoint_policy(out / "checkpoint.pt"), 100, EVAL_SEED)
-    finally:
-        env.close()
-    summary = json.loads((out / "summary.json").read_text())
+    ev = evaluate_checkpoint(env_id(task), out / "checkpoint.pt", 100, EVAL_SEED)
+    log = read_run(out)
+    summary = log.summary
     updates = int(load_checkpoint(out / "checkpoint.pt").counters.get("updates", 0))
-    metrics = [json.loads(x) for x in (out / "metrics.jsonl").read_text().splitlines() if x.strip()]
-    reach = next(({"step": m["global_step"], "wall_seconds": m.get("time/wall_seconds")} for m in metrics
-                  if (m.get("eval/success_rate") or 0) >= REACH), None)
+    reach = log.first_reaching(REACH)
     return {"task": task, "steps": steps, "config": config, "extra": " ".join(extra), "train_freq": freq,
             "batch_size": batch, "seed": seed,
             "success": ev["success_rate"], "wall_seconds": round(wall, 1),

@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 from pathlib import Path
 
+from browser_env import env_id
 from trainers.bench import machine
-from trainers.cli import main as qweb
+from trainers.experiment import evaluate_checkpoint, read_run, train_run
 
 PAPER_QWEB = {
     "click-button": 100, "click-collapsible": 100, "click-dialog": 100, "click-link": 100, "click-tab": 100,
@@ -26,29 +26,14 @@ EVAL_SEED = 10_000_000
 
 
 def run_row(task: str, steps: int, extra: list[str], runs: Path) -> dict:
+    """Train (or continue) one task and evaluate it greedily on 100 held-out episodes."""
     out = runs / task
-    start = time.perf_counter()
-    argv = ["train", "--task", task, "--steps", str(steps), "--out", str(out), "--seed", "0", "--no-progress", *extra]
-    if (out / "checkpoint.pt").exists():
-        argv.append("--resume")
-    assert qweb(argv) == 0
-    wall = time.perf_counter() - start
-    from browser_env import make_env
-    from trainers.evaluate import make_checkpoint_policy
-    from trainers.rollout import run_episodes
-
-    env = make_env(task)
-    try:
-        ev = run_episodes(env, make_checkpoint_policy(out / "checkpoint.pt"), 100, EVAL_SEED)
-    finally:
-        env.close()
-    summary = json.loads((out / "summary.json").read_text())
-    # Wall-clock of the whole run, resumed parts included, as the trainer logged it.
-    lines = [json.loads(x) for x in (out / "metrics.jsonl").read_text().splitlines() if x.strip()]
-    wall = max((x.get("time/wall_seconds") or 0) for x in lines) if lines else wall
+    train_run(["--task", task, "--steps", str(steps), "--seed", "0", "--no-progress", *extra], out)
+    ev = evaluate_checkpoint(env_id(task), out / "checkpoint.pt", 100, EVAL_SEED)
+    log = read_run(out)
     return {"task": task, "steps": steps, "extra": " ".join(extra), "success": ev["success_rate"],
-            "mean_reward": ev["mean_reward"], "train_seconds": round(wall, 1), "time": summary.get("time", {}),
-            "paper_qweb": PAPER_QWEB.get(task)}
+            "mean_reward": ev["mean_reward"], "train_seconds": round(log.wall_seconds, 1),
+            "time": log.summary.get("time", {}), "paper_qweb": PAPER_QWEB.get(task)}
 
 
 def write_table(rows: list[dict], out: Path) -> None:

@@ -94,8 +94,10 @@ def check_writable(out: Path, need_bytes: int = 50 * 2**20) -> None:
 
 def run_train(args: argparse.Namespace) -> int:
     """Train; print the final evaluation. Returns the exit status."""
+    from browser_env.tasks import get_task
     from trainers.dqn import Trainer
 
+    get_task(args.task)  # an unknown task: UnknownTaskError, with the list of known ones
     model_cfg, dqn_cfg, reward_cfg, curriculum_cfg = build_configs(args)
     out = Path(args.out)
     if not args.resume and (out / "checkpoint.pt").exists():

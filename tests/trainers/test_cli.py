@@ -52,6 +52,8 @@ def test_show_writes_a_screenshot(tmp_path):
     "args, message",
     [
         (("eval", "--task", "nope", "--episodes", "1"), "unknown task 'nope'"),
+        (("train", "--task", "nope", "--steps", "10", "--out", "/tmp/qweb-never-written"), "unknown task 'nope'"),
+        (("train-inet", "--task", "nope", "--steps", "10", "--out", "/tmp/qweb-never-written"), "unknown task 'nope'"),
         (("eval", "--task", "click-test", "--policy", "/no/such/file.pt"), "--policy must be"),
     ],
 )

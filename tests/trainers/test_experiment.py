@@ -1,0 +1,36 @@
+"""Run folders as the benchmark scripts use them: train, continue, evaluate, read (real browser)."""
+
+from __future__ import annotations
+
+import pytest
+
+from browser_env import env_id
+from trainers.experiment import TrainingFailed, evaluate_checkpoint, read_run, train_run
+
+pytestmark = pytest.mark.browser
+
+SMALL = ["--task", "click-test", "--seed", "0", "--no-progress", "--embedding-dim", "8", "--hidden-dim", "16",
+         "--learning-starts", "10", "--batch-size", "8", "--eval-interval", "0", "--eval-episodes", "3"]
+
+
+def test_train_continue_evaluate_and_read(tmp_path):
+    out = tmp_path / "run"
+    train_run([*SMALL, "--steps", "30"], out)
+    first = read_run(out)
+    assert first.summary["global_step"] == 30 and first.wall_seconds > 0
+    train_run([*SMALL, "--steps", "50"], out)  # the checkpoint is there: it resumes to 50
+    log = read_run(out)
+    assert log.summary["global_step"] == 50 and log.wall_seconds > first.wall_seconds
+    assert set(log.time_share) >= {"env", "update"} and abs(sum(log.time_share.values()) - 1) < 0.01
+    assert log.first_reaching(1.01) is None
+    reached = log.first_reaching(0.0)
+    assert reached is not None and reached["step"] == 30  # the first piece's final evaluation
+    ev = evaluate_checkpoint(env_id("click-test"), out / "checkpoint.pt", 4, 10_000_000)
+    assert ev["episodes"] == 4 and 0.0 <= ev["success_rate"] <= 1.0 and "per_episode" not in ev
+
+
+def test_a_failing_run_raises(tmp_path):
+    with pytest.raises(TrainingFailed):
+        train_run(["--task", "no-such-task", "--steps", "10", "--no-progress"], tmp_path / "run")
+    with pytest.raises(FileNotFoundError):
+        read_run(tmp_path / "run")

@@ -1,0 +1,105 @@
+"""Run folders as the benchmark scripts use them: train (or continue), evaluate greedily, read the log.
+
+Every script under ``benchmarks/`` that trains does the same three things: run ``qweb train``
+into a folder, resuming it when a checkpoint is already there (so that a long run can be done
+in pieces); evaluate the checkpoint greedily on held-out seeds; and read the run's own
+``summary.json`` and ``metrics.jsonl`` for its step counts, wall-clock and time split.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+
+class TrainingFailed(RuntimeError):
+    """``qweb train`` exited with an error (its message is already printed)."""
+
+
+def train_run(argv: list[str], out: str | Path) -> None:
+    """``qweb train <argv> --out OUT``, with ``--resume`` when OUT already holds a checkpoint.
+
+    Args:
+        argv: the train arguments without ``--out`` (``["--task", T, "--steps", N, ...]``).
+        out: the run folder.
+
+    Raises:
+        TrainingFailed: when training exits with an error.
+    """
+    from trainers.cli import main as qweb
+
+    out = Path(out)
+    full = ["train", *argv, "--out", str(out)]
+    if (out / "checkpoint.pt").exists():
+        full.append("--resume")
+    if qweb(full) != 0:
+        raise TrainingFailed(f"qweb {' '.join(full)} failed")
+
+
+def evaluate_checkpoint(env_id: str, checkpoint: str | Path, episodes: int, seed: int, avoid_loops: bool = False,
+                        **env_kwargs: Any) -> dict[str, Any]:
+    """Greedy success of a checkpoint on ``episodes`` seeds from ``seed`` (``qweb eval``'s JSON, no per-episode list).
+
+    Args:
+        env_id: a registered gymnasium id (``browser_env.env_id(task)``).
+        checkpoint: the ``checkpoint.pt`` to act with.
+        episodes: how many episodes.
+        seed: the first episode's seed (then seed + 1, ...).
+        avoid_loops: never repeat an action in a page state (``qweb eval --avoid-loops``).
+        **env_kwargs: more ``gymnasium.make`` arguments (the meta env's ``inet``).
+    """
+    import gymnasium
+
+    import browser_env  # noqa: F401 - registers the qweb/* ids
+    from trainers.evaluate import make_checkpoint_policy
+    from trainers.rollout import run_episodes
+
+    env = gymnasium.make(env_id, **env_kwargs)
+    try:
+        result = run_episodes(env, make_checkpoint_policy(checkpoint, avoid_loops=avoid_loops), episodes, seed)
+    finally:
+        env.close()
+    return {k: v for k, v in result.items() if k != "per_episode"}
+
+
+@dataclass(frozen=True)
+class RunLog:
+    """What a run folder says about its own run."""
+
+    summary: dict[str, Any]
+    """``summary.json``: steps, episodes, the last evaluation and the time split."""
+    metrics: list[dict[str, Any]]
+    """``metrics.jsonl``, one dict per line."""
+
+    @property
+    def wall_seconds(self) -> float:
+        """Wall-clock of the whole run, resumed pieces included, as the trainer logged it."""
+        return max((m.get("time/wall_seconds") or 0.0 for m in self.metrics), default=0.0)
+
+    @property
+    def time_share(self) -> dict[str, float]:
+        """Each timed part's share of the timed wall-clock (env, encode, act, update, ...)."""
+        split = self.summary.get("time", {})
+        total = sum(split.values()) or 1.0
+        return {k: round(v / total, 3) for k, v in split.items()}
+
+    def first_reaching(self, target: float) -> dict[str, Any] | None:
+        """The first training evaluation at or above ``target`` success: its step and wall-clock."""
+        for m in self.metrics:
+            if m.get("eval/success_rate") is not None and m["eval/success_rate"] >= target:
+                return {"step": m["global_step"], "wall_seconds": m.get("time/wall_seconds")}
+        return None
+
+
+def read_run(out: str | Path) -> RunLog:
+    """Read a run folder's ``summary.json`` and ``metrics.jsonl``.
+
+    Raises:
+        FileNotFoundError: when the folder holds no finished run.
+    """
+    out = Path(out)
+    summary = json.loads((out / "summary.json").read_text())
+    lines = (out / "metrics.jsonl").read_text().splitlines()
+    return RunLog(summary, [json.loads(x) for x in lines if x.strip()])
