@@ -56,7 +56,7 @@ class DQNConfig:
     exploration_final_eps: float = 0.05
     """Epsilon after the decay (epsilon mode)."""
     exploration_fraction: float = 0.3
-    """Share of the run over which epsilon decays linearly."""
+    """Share of the run over which epsilon decays linearly (of the --steps it was started with; a resume keeps it)."""
     temperature: float = 1.0
     """Softmax temperature of the behaviour policy (softmax mode)."""
     greedy: Literal["composite", "hierarchical"] = "composite"

@@ -149,6 +149,9 @@ class Trainer:
         self.task, self.model_config, self.dqn = task, model_config, dqn
         self.reward, self.curriculum = reward, curriculum
         self.total_steps, self.progress = int(total_steps), progress
+        # The run the exploration schedule was planned for: the first piece's total_steps, kept
+        # by every resume, so that continuing a run to more steps never raises epsilon again.
+        self.schedule_steps = self.total_steps
         self.env_kwargs = dict(env_kwargs or {})
         if dqn.num_envs < 1:
             raise ValueError(f"num_envs must be at least 1, got {dqn.num_envs}")
@@ -204,6 +207,7 @@ class Trainer:
                 "replay_len": len(self.rb),
                 "elapsed_seconds": self.elapsed(),
                 "timers": dict(self.timers.seconds),
+                "schedule_steps": self.schedule_steps,
             },
         )
         save_checkpoint(self.out / CHECKPOINT_NAME, ckpt)
@@ -234,6 +238,7 @@ class Trainer:
         self.updates = ckpt.counters.get("updates", 0)
         self.elapsed_before = float(ckpt.extra.get("elapsed_seconds", 0.0))
         self.timers = Timers(ckpt.extra.get("timers"))
+        self.schedule_steps = int(ckpt.extra.get("schedule_steps", self.total_steps))  # older checkpoints: none saved
         logger.info("resumed %s at step %d, episode %d", self.out, self.global_step, self.episodes)
 
     def elapsed(self) -> float:
@@ -333,7 +338,7 @@ class Trainer:
             while self.global_step < self.total_steps:
                 # 1. collect: one step of the behaviour policy in every running env (Algorithm 2:
                 # sample Cat(o)), one forward pass for all of them.
-                eps = exploration_eps(dqn, self.total_steps, self.global_step)
+                eps = exploration_eps(dqn, self.schedule_steps, self.global_step)
                 running = [i for i in every if episodes[i] is not None]
                 with self.timers.time("act"), torch.no_grad():
                     q = self.model(collate([episodes[i].enc for i in running]))

@@ -184,6 +184,7 @@ class INETTrainer:
                  element_cap: int = 100) -> None:
         self.task, self.model_config, self.dqn = task, model_config, dqn
         self.total_steps, self.progress, self.element_cap = int(total_steps), progress, element_cap
+        self.schedule_steps = self.total_steps  # the exploration schedule's run length, kept by a resume
         self.pool_size, self.eval_pool_size = int(pool), int(eval_pool)
         self.out = Path(out_dir)
         self.out.mkdir(parents=True, exist_ok=True)
@@ -238,6 +239,7 @@ class INETTrainer:
             counters={"global_step": self.global_step, "episodes": self.global_step, "updates": self.updates},
             rng=capture_rng(self.gen, self.np_rng),
             extra={"kind": KIND, "keys": self.keys, "replay_pos": self.rb.pos, "replay_len": len(self.rb),
+                   "schedule_steps": self.schedule_steps,
                    "elapsed_seconds": self.elapsed(), "timers": dict(self.timers.seconds), "eval": self.last_eval},
         ))
         plot_learning_curve(self.out / "metrics.jsonl", self.out / "learning_curve.png", f"INET on {self.task}")
@@ -261,6 +263,7 @@ class INETTrainer:
         self.global_step, self.updates = ckpt.counters["global_step"], ckpt.counters.get("updates", 0)
         self.elapsed_before = float(ckpt.extra.get("elapsed_seconds", 0.0))
         self.timers = Timers(ckpt.extra.get("timers"))
+        self.schedule_steps = int(ckpt.extra.get("schedule_steps", self.total_steps))
         self.last_eval = dict(ckpt.extra.get("eval", {}))
 
     def elapsed(self) -> float:
@@ -305,7 +308,7 @@ class INETTrainer:
             while self.global_step < self.total_steps:
                 # 1. collect one one-step episode
                 obs, _ = env.reset()
-                eps = exploration_eps(dqn, self.total_steps, self.global_step)
+                eps = exploration_eps(dqn, self.schedule_steps, self.global_step)
                 with self.timers.time("act"):
                     enc = encode_instruction_state(obs["elements"], obs["key"], self.vocab, self.model_config)
                     with torch.no_grad():

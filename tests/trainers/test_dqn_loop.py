@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 
@@ -93,3 +94,15 @@ def test_curricula_and_augmented_reward_run(tmp_path, kind):
     assert levels[0] > 0 and levels[-1] == (0.0 if kind == "warm-start" else 1.0)
     summary = json.loads(json.dumps(lines[-1]))
     assert summary["replay/size"] == 120
+
+
+def test_resuming_to_more_steps_keeps_the_exploration_schedule(tmp_path):
+    dqn = dataclasses.replace(DQN, exploration_fraction=0.5, eval_interval=0)
+    trainer(tmp_path, 120, dqn=dqn).run()  # epsilon decays over steps 0..60, then holds
+    resumed = trainer(tmp_path, 300, dqn=dqn, resume=True)
+    assert resumed.schedule_steps == 120  # not 300: that would raise epsilon back to ~0.6 at step 120
+    resumed.run()
+    late = [m["rollout/exploration_eps"] for m in read_metrics(tmp_path / "metrics.jsonl")
+            if m.get("rollout/exploration_eps") is not None and m["global_step"] > 120]
+    assert late and max(late) == pytest.approx(dqn.exploration_final_eps)
+    assert load_checkpoint(tmp_path / "checkpoint.pt").extra["schedule_steps"] == 120
