@@ -23,7 +23,7 @@ from pathlib import Path
 
 from browser_env import env_id
 from trainers.bench import machine
-from trainers.experiment import evaluate_checkpoint, read_run, train_run
+from trainers.experiment import evaluate_greedy, read_run, train_run
 
 TASK = "book-flight-form"
 EVAL_SEED = 10_000_000
@@ -47,8 +47,8 @@ def run_variant(variant: str, steps: int, runs: Path, extra: list[str]) -> dict:
     out = runs / variant
     train_run(["--task", TASK, "--steps", str(steps), "--seed", "0", "--no-progress", *COMMON, *flags, *extra], out)
     ckpt = out / "checkpoint.pt"
-    ev = evaluate_checkpoint(env_id(TASK), ckpt, EVAL_EPISODES, EVAL_SEED)
-    ev_loops = evaluate_checkpoint(env_id(TASK), ckpt, EVAL_EPISODES, EVAL_SEED, avoid_loops=True)
+    ev = evaluate_greedy(env_id(TASK), ckpt, EVAL_EPISODES, EVAL_SEED)
+    ev_loops = evaluate_greedy(env_id(TASK), ckpt, EVAL_EPISODES, EVAL_SEED, avoid_loops=True)
     log = read_run(out)
     return {
         "variant": variant, "name": name, "flags": " ".join([*COMMON, *flags, *extra]), "steps": steps,

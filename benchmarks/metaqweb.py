@@ -21,7 +21,7 @@ from pathlib import Path
 
 from browser_env import env_id
 from trainers.bench import machine
-from trainers.experiment import evaluate_checkpoint, read_run, train_run
+from trainers.experiment import evaluate_greedy, read_run, train_run
 
 TASK = "book-flight-form"
 EVAL_SEED = 10_000_000
@@ -51,10 +51,10 @@ def main() -> None:
     ckpt = run / "checkpoint.pt"
     inet = load_inet(args.inet).instructor
     meta_id, original_id = env_id(meta_task(TASK)), env_id(TASK)
-    meta = evaluate_checkpoint(meta_id, ckpt, EVAL_EPISODES, EVAL_SEED, inet=inet)
-    original = evaluate_checkpoint(original_id, ckpt, EVAL_EPISODES, EVAL_SEED)
-    meta_loops = evaluate_checkpoint(meta_id, ckpt, EVAL_EPISODES, EVAL_SEED, avoid_loops=True, inet=inet)
-    original_loops = evaluate_checkpoint(original_id, ckpt, EVAL_EPISODES, EVAL_SEED, avoid_loops=True)
+    meta = evaluate_greedy(meta_id, ckpt, EVAL_EPISODES, EVAL_SEED, inet=inet)
+    original = evaluate_greedy(original_id, ckpt, EVAL_EPISODES, EVAL_SEED)
+    meta_loops = evaluate_greedy(meta_id, ckpt, EVAL_EPISODES, EVAL_SEED, avoid_loops=True, inet=inet)
+    original_loops = evaluate_greedy(original_id, ckpt, EVAL_EPISODES, EVAL_SEED, avoid_loops=True)
     log = read_run(run)
     row = {"steps": args.steps, "episodes": log.summary.get("episodes"), "train_seconds": round(log.wall_seconds, 1),
            "flags": " ".join([*FLAGS, *extra]), "inet": args.inet, "meta_success": meta["success_rate"],

@@ -41,7 +41,7 @@ import torch
 from browser_env import env_id
 from trainers.bench import machine
 from trainers.cli import main as qweb
-from trainers.experiment import evaluate_checkpoint, read_run
+from trainers.experiment import evaluate_greedy, read_run
 
 EVAL_SEED = 10_000_000
 PROFILE_ROWS = [
@@ -247,7 +247,7 @@ def run_tradeoff(task: str, steps: int, config: str, seed: int, runs: Path, extr
     wall = train(task, steps, flags, out, seed)
     from trainers.checkpoint import load_checkpoint
 
-    ev = evaluate_checkpoint(env_id(task), out / "checkpoint.pt", 100, EVAL_SEED)
+    ev = evaluate_greedy(env_id(task), out / "checkpoint.pt", 100, EVAL_SEED)
     log = read_run(out)
     summary = log.summary
     updates = int(load_checkpoint(out / "checkpoint.pt").counters.get("updates", 0))

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from browser_env import env_id
 from trainers.bench import machine
-from trainers.experiment import evaluate_checkpoint, read_run, train_run
+from trainers.experiment import evaluate_greedy, read_run, train_run
 
 PAPER_QWEB = {
     "click-button": 100, "click-collapsible": 100, "click-dialog": 100, "click-link": 100, "click-tab": 100,
@@ -29,7 +29,7 @@ def run_row(task: str, steps: int, extra: list[str], runs: Path) -> dict:
     """Train (or continue) one task and evaluate it greedily on 100 held-out episodes."""
     out = runs / task
     train_run(["--task", task, "--steps", str(steps), "--seed", "0", "--no-progress", *extra], out)
-    ev = evaluate_checkpoint(env_id(task), out / "checkpoint.pt", 100, EVAL_SEED)
+    ev = evaluate_greedy(env_id(task), out / "checkpoint.pt", 100, EVAL_SEED)
     log = read_run(out)
     return {"task": task, "steps": steps, "extra": " ".join(extra), "success": ev["success_rate"],
             "mean_reward": ev["mean_reward"], "train_seconds": round(log.wall_seconds, 1),

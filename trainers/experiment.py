@@ -38,7 +38,7 @@ def train_run(argv: list[str], out: str | Path) -> None:
         raise TrainingFailed(f"qweb {' '.join(full)} failed")
 
 
-def evaluate_checkpoint(env_id: str, checkpoint: str | Path, episodes: int, seed: int, avoid_loops: bool = False,
+def evaluate_greedy(env_id: str, checkpoint: str | Path, episodes: int, seed: int, avoid_loops: bool = False,
                         **env_kwargs: Any) -> dict[str, Any]:
     """Greedy success of a checkpoint on ``episodes`` seeds from ``seed`` (``qweb eval``'s JSON, no per-episode list).
 

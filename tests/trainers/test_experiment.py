@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from browser_env import env_id
-from trainers.experiment import TrainingFailed, evaluate_checkpoint, read_run, train_run
+from trainers.experiment import TrainingFailed, evaluate_greedy, read_run, train_run
 
 pytestmark = pytest.mark.browser
 
@@ -25,7 +25,7 @@ def test_train_continue_evaluate_and_read(tmp_path):
     assert log.first_reaching(1.01) is None
     reached = log.first_reaching(0.0)
     assert reached is not None and reached["step"] == 30  # the first piece's final evaluation
-    ev = evaluate_checkpoint(env_id("click-test"), out / "checkpoint.pt", 4, 10_000_000)
+    ev = evaluate_greedy(env_id("click-test"), out / "checkpoint.pt", 4, 10_000_000)
     assert ev["episodes"] == 4 and 0.0 <= ev["success_rate"] <= 1.0 and "per_episode" not in ev
 
 
