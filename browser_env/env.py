@@ -59,7 +59,10 @@ class WebEnv(gym.Env):
     ## Starting State
     ``reset(seed=S)`` starts the page's episode S without reloading the page: same seed and
     same actions give the same observations and rewards. Options: ``warm_start_p``
-    (curriculum warm-start, Algorithm 1) and ``goal_subset`` (goal simulation).
+    (curriculum warm-start, Algorithm 1), ``goal_subset`` (goal simulation: goal item indices
+    that make the sub-goal, reached as soon as they hold) and ``goal_subset_end`` (the sub-goal
+    also takes the page's own end: the episode ends as the page ends it, its submit, and
+    succeeds when the subset's items hold).
 
     ## Episode End
     Terminated when the task ends (an answer or submit click) or the page navigates away;
@@ -199,6 +202,7 @@ class WebEnv(gym.Env):
         page_options = {}
         if options.get("goal_subset") is not None:
             page_options["goal_subset"] = [int(i) for i in options.pop("goal_subset")]
+            page_options["goal_subset_end"] = bool(options.pop("goal_subset_end", False))
         if options:
             raise ValueError(f"unknown reset options: {', '.join(options)}")
         return page_seed, page_options, warm_p

@@ -260,6 +260,17 @@ class Trainer:
         """The training env(s): ``gymnasium.make``, or ``gymnasium.make_vec`` for ``num_envs`` > 1."""
         return make_training_envs(env_id(self.task), self.dqn.num_envs, self.env_kwargs)
 
+    def _read_goal(self, goal: list[dict]) -> None:
+        """Learn the task's goal shape from an episode's ``info["goal"]`` (goal simulation draws from it)."""
+        self.n_goal = len(goal)
+        # A page whose goal items leave out its submit (book-flight-form's Search) has one more
+        # element to draw sub-goals from: its own end (trainers.schedules.curriculum_options).
+        self.goal_end = not any(g.get("terminal") for g in goal)
+
+    def _curriculum_plan(self) -> tuple[dict, float]:
+        """Reset options and level of the next training episode (trainers.schedules.curriculum_options)."""
+        return curriculum_options(self.curriculum, self.global_step, self.n_goal, self.np_rng, end=self.goal_end)
+
     def start_episodes(self, envs: SingleEnv | VectorEnvs, episodes: list[Episode | None], which: list[int]) -> None:
         """Start the next training episodes in envs ``which`` (in order) with the curriculum's options.
 
@@ -268,14 +279,14 @@ class Trainer:
         """
         first = self.episodes + sum(e is not None for e in episodes)
         seeds = {env: train_seed(self.dqn.seed, first + k) for k, env in enumerate(which)}
-        plans = {env: curriculum_options(self.curriculum, self.global_step, self.n_goal, self.np_rng) for env in which}
+        plans = {env: self._curriculum_plan() for env in which}
         started = self._reset_grouped(envs, plans, seeds)
         for env in which:
             obs, info = started[env]
             if self.curriculum.kind == "goal-sim" and len(info["goal"]) != self.n_goal:
                 # This episode has another number of goal items: redraw the subset for it.
-                self.n_goal = len(info["goal"])
-                plans[env] = curriculum_options(self.curriculum, self.global_step, self.n_goal, self.np_rng)
+                self._read_goal(info["goal"])
+                plans[env] = self._curriculum_plan()
                 obs, info = self._reset_grouped(envs, {env: plans[env]}, seeds)[env]
             episodes[env] = Episode(enc=self.encode(obs), potential=float(info["potential"]), level=plans[env][1],
                                     nstep=NStepAccumulator(self.dqn.n_steps, self.dqn.gamma),
@@ -329,7 +340,7 @@ class Trainer:
             every = list(range(n))
             with self.timers.time("env"):
                 probe = envs.reset(every, [train_seed(dqn.seed, self.episodes + i) for i in every], None)
-            self.n_goal = len(probe[0][1]["goal"])
+            self._read_goal(probe[0][1]["goal"])
             next_eval = self._next_multiple(dqn.eval_interval)
             next_ckpt = self._next_multiple(dqn.checkpoint_interval)
             episodes: list[Episode | None] = [None] * n

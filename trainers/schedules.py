@@ -58,7 +58,7 @@ def goal_subset_size(config: CurriculumConfig, step: int, n_goal: int) -> int:
 
 
 def curriculum_options(
-    config: CurriculumConfig, step: int, n_goal: int, rng: np.random.Generator
+    config: CurriculumConfig, step: int, n_goal: int, rng: np.random.Generator, end: bool = False
 ) -> tuple[dict, float]:
     """Reset options for the next training episode and the curriculum level.
 
@@ -67,19 +67,27 @@ def curriculum_options(
         step: current env step.
         n_goal: goal items of the task's episodes (used by goal simulation).
         rng: source of the random goal subset.
+        end: goal simulation also counts the page's own end (its submit button, for a task
+            whose goal items do not include it) as one of the elements a sub-goal is drawn
+            from, as the paper's sub-goals are subsets of the page's elements: a sub-goal
+            that holds it must be finished by the agent's own submit.
 
     Returns:
         ``(options, level)``: ``options`` for ``env.reset`` (empty when the curriculum is
-        off or over) and the level to log (p for warm-start, K / n_goal for goal-sim,
+        off or over) and the level to log (p for warm-start, K / candidates for goal-sim,
         0 for none).
     """
     if config.kind == "warm-start":
         p = warm_start_p(config, step)
         return ({"warm_start_p": p} if p > 0 else {}), p
     if config.kind == "goal-sim":
-        k = goal_subset_size(config, step, n_goal)
-        if k >= n_goal:
+        candidates = n_goal + int(end and n_goal > 0)
+        k = goal_subset_size(config, step, candidates)
+        if k >= candidates:
             return {}, 1.0
-        subset = sorted(int(i) for i in rng.choice(n_goal, size=k, replace=False))
-        return {"goal_subset": subset}, k / n_goal
+        subset = sorted(int(i) for i in rng.choice(candidates, size=k, replace=False))
+        options: dict = {"goal_subset": [i for i in subset if i < n_goal]}
+        if end:
+            options["goal_subset_end"] = n_goal in subset
+        return options, k / candidates
     return {}, 0.0

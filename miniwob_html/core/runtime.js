@@ -85,7 +85,7 @@
   let task = null;
   const ep = {
     seed: 0, fields: [], utterance: '', goal: [], done: false, success: false,
-    subset: null, error: null,
+    subset: null, subsetEnd: false, error: null,
   };
 
   // Remember clicks so "this element was clicked" is a goal item visible in
@@ -140,8 +140,9 @@
 
   function status() {
     const g = goalStatus();
-    // Goal simulation: reaching the sub-goal ends the episode as a success.
-    if (!ep.done && ep.subset !== null && g.all) { ep.done = true; ep.success = true; }
+    // Goal simulation: reaching the sub-goal ends the episode as a success, unless the
+    // sub-goal includes the page's own end (its submit): then the page ends it (finish).
+    if (!ep.done && ep.subset !== null && !ep.subsetEnd && g.all) { ep.done = true; ep.success = true; }
     return { done: ep.done, success: ep.success, potential: g.potential, satisfied: g.satisfied, time_ms: clock.now, error: ep.error };
   }
 
@@ -175,7 +176,7 @@
       if (task === null) throw new Error('page defined no task (QWEB.defineTask was never called)');
       options = options || {};
       clock.now = 0; clock.timers = []; clock.nextId = 1;
-      ep.seed = seed >>> 0; ep.done = false; ep.success = false; ep.error = null; ep.subset = null;
+      ep.seed = seed >>> 0; ep.done = false; ep.success = false; ep.error = null; ep.subset = null; ep.subsetEnd = false;
       const rng = makeRng(ep.seed);
       Math.random = rng;
       // User forms (task.keepPage) are reloaded per episode and never cleared here.
@@ -197,9 +198,12 @@
           if (!(i >= 0 && i < ep.goal.length)) throw new Error('goal_subset index ' + i + ' out of range');
         }
         // A sub-goal is work still to do: items that already hold are dropped, and a
-        // sub-goal with nothing left falls back to the whole goal.
+        // sub-goal with nothing left falls back to the whole goal. With goal_subset_end
+        // the sub-goal also takes the page's own end (its submit), which ends the episode
+        // (success when the items hold); that alone is a sub-goal too ("just submit").
+        ep.subsetEnd = Boolean(options.goal_subset_end);
         ep.subset = options.goal_subset.filter(function (i) { return !checkItem(ep.goal[i]); });
-        if (ep.subset.length === 0) ep.subset = null;
+        if (ep.subset.length === 0 && !ep.subsetEnd) ep.subset = null;
       }
       return QWEB.describe();
     },

@@ -166,6 +166,24 @@ def test_warm_start_and_goal_subset(envs):
     assert term and info["success"] and r == 1.0  # sub-goal reached ends the episode
 
 
+def test_goal_subset_with_the_pages_end_waits_for_its_submit(envs):
+    env = envs("book-flight-form")
+    env.reset(seed=5, options={"goal_subset": [0], "goal_subset_end": True})
+    obs, r, term, _, info = env.step(env.oracle_action())  # types the origin: the item holds
+    assert info["satisfied"] == [True] and not term  # but the sub-goal still wants Search
+    def search(obs):
+        return {"element": next(i for i, e in enumerate(obs["elements"]) if e["id"] == "search"), "kind": 0, "field": 0}
+
+    obs, r, term, _, info = env.step(search(obs))
+    assert term and info["success"] and r == 1.0
+    obs, _ = env.reset(seed=5, options={"goal_subset": [], "goal_subset_end": True})  # "just submit"
+    obs, r, term, _, info = env.step(search(obs))
+    assert term and info["success"]
+    obs, _ = env.reset(seed=5, options={"goal_subset": [1], "goal_subset_end": True})  # To still empty at Search
+    obs, r, term, _, info = env.step(search(obs))
+    assert term and not info["success"] and r == -1.0
+
+
 def test_render_gives_an_rgb_array():
     env = browser_env.make_env("click-test", render_mode="rgb_array")
     try:

@@ -66,6 +66,7 @@ class FakeFormEnv(gymnasium.Env):
         if rng.random() < float(options.pop("warm_start_p", 0.0)):
             self.value = self.word
         options.pop("goal_subset", None)
+        options.pop("goal_subset_end", None)
         assert not options, options
         self.elements = self._obs()["elements"]
         info = self._info()

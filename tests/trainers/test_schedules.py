@@ -59,3 +59,14 @@ def test_training_and_evaluation_seeds_are_disjoint():
     assert train_seed(1, 0) > train_seed(0, 999_999)  # runs with other seeds share no episode
     with pytest.raises(ValueError):
         train_seed(1000, 0)
+
+
+def test_goal_simulation_can_draw_the_pages_own_end():
+    rng = np.random.default_rng(0)
+    goal = CurriculumConfig(kind="goal-sim", decay_steps=90)
+    drawn = [curriculum_options(goal, 0, 3, rng, end=True)[0] for _ in range(80)]
+    assert all(len(o["goal_subset"]) + o["goal_subset_end"] == 1 for o in drawn)  # K = 1 of 3 items + the end
+    assert 10 < sum(o["goal_subset_end"] for o in drawn) < 40  # the end is one of 4 candidates
+    opts, level = curriculum_options(goal, 60, 3, rng, end=True)  # K = 1 + 60/90 * 3 = 3 of 4
+    assert len(opts["goal_subset"]) + opts["goal_subset_end"] == 3 and level == pytest.approx(0.75)
+    assert curriculum_options(goal, 90, 3, rng, end=True) == ({}, 1.0)  # K = 4: the whole task
