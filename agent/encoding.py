@@ -79,7 +79,7 @@ class EncodedObs:
         element_allowed: (N,) bool, the element may be acted on.
         type_allowed: (N,) bool, the element may be typed into.
         value_field: (N,) int8 index of the first field whose value equals the element's
-            value word for word, -1 for none.
+            value word for word (or, with ``config.value_match_within``, runs inside it), -1 for none.
     """
 
     refs: list[int]
@@ -215,6 +215,19 @@ class _Matches:
                 self.ov_w.extend(w for _ in common)
 
 
+def _field_within(words: tuple[str, ...], field_values: list[tuple[str, ...]]) -> int:
+    """The first field whose (non-empty) words run, in order, inside ``words``; -1 for none.
+
+    A box that holds the menu label "Abu Dhabi, United Arab Emirates (AUH)" holds the
+    instruction's "AUH" in the sense the page judges it (the airport is the same).
+    """
+    for f, value in enumerate(field_values):
+        k = len(value)
+        if k and any(words[j:j + k] == value for j in range(len(words) - k + 1)):
+            return f
+    return -1
+
+
 def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfig,
                        grow: bool = True) -> EncodedObs:
     """Encode an env observation (docs/observation.md) once, for the policy and the replay buffer.
@@ -267,6 +280,8 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
         value_words = tuple(attributes[ATTRIBUTES.index("value")])
         if value_words and value_words in field_values:
             value_field[i] = field_values.index(value_words)
+        elif value_words and config.value_match_within:
+            value_field[i] = _field_within(value_words, field_values)
         for a, words in enumerate(attributes):
             if words:
                 ids = vocab.ids(words[:n_tok], grow)

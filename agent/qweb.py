@@ -41,6 +41,8 @@ class QWebConfig:
     """Centre Q(s, a_C | a_D) and Q(s, a_T | a_D) over the allowed kinds / fields (False: raw heads, as in the paper)."""
     value_match: bool = False
     """Tell the net which field's value each element holds (False: overlap word embeddings only, as in the paper)."""
+    value_match_within: bool = False
+    """With value_match, an element also holds a field whose words run inside its longer value (a menu label)."""
 
     def __post_init__(self) -> None:
         """Reject sizes the network cannot use."""

@@ -30,6 +30,21 @@ def test_value_field_names_the_field_an_element_holds() -> None:
     assert (encode_observation(login_form(), Vocabulary(1000), CONFIG).value_field == -1).all()
 
 
+def test_value_match_within_finds_a_field_inside_a_longer_value() -> None:
+    obs, box = filled_login_form()
+    user = next(f["value"] for f in obs["fields"] if f["key"] == "username")
+    els = [dict(e) for e in obs["elements"]]
+    els[box]["value"] = f"Signed in as {user} (admin)"  # the field's words run inside the value
+    obs = {**obs, "elements": tuple(els)}
+    user_field = [f["key"] for f in obs["fields"]].index("username")
+    assert encode_observation(obs, Vocabulary(1000), CONFIG).value_field[box] == -1  # word for word only
+    within = dataclasses.replace(CONFIG, value_match_within=True)
+    assert encode_observation(obs, Vocabulary(1000), within).value_field[box] == user_field
+    els[box]["value"] = f"{user[:-1]}"  # a part of the field's words is not the field
+    short = {**obs, "elements": tuple(els)}
+    assert encode_observation(short, Vocabulary(1000), within).value_field[box] == -1
+
+
 def test_centred_heads_average_zero_over_allowed_kinds_and_fields() -> None:
     torch.manual_seed(0)
     config = dataclasses.replace(CONFIG, centered_heads=True, value_match=True)
