@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import logging
 import os
 from typing import Any
 
@@ -10,9 +9,6 @@ import torch
 
 from agent import NoopMemory, QOutput, best_composite_actions, collate, encode_observation, page_key, select_actions
 from trainers.checkpoint import load_policy
-from trainers.rollout import run_episodes
-
-logger = logging.getLogger(__name__)
 
 
 def greedy_actions(q: QOutput, greedy: str = "composite") -> torch.Tensor:
@@ -121,23 +117,3 @@ def make_checkpoint_policy(path: str | os.PathLike, avoid_loops: bool = False) -
     return GreedyPolicy(loaded.model, loaded.vocab, loaded.config, name=str(path), task=loaded.task,
                         greedy=loaded.greedy, avoid_noops=loaded.avoid_noops,
                         avoid_loops=loaded.avoid_loops or avoid_loops)
-
-
-def evaluate_checkpoint(env: Any, path: str | os.PathLike, episodes: int, seed: int) -> dict:
-    """Greedy evaluation of a checkpoint on episodes ``seed + i``.
-
-    Args:
-        env: the task's environment (``gymnasium.make("qweb/<task>-v0")``).
-        path: checkpoint file.
-        episodes: number of episodes.
-        seed: seed of the first episode.
-
-    Returns:
-        ``{task, policy, episodes, success_rate, mean_reward, mean_steps, per_episode}`` as
-        ``trainers.rollout.run_episodes`` gives for the oracle and random baselines.
-    """
-    policy = make_checkpoint_policy(path)
-    task = env.unwrapped.task.name
-    if policy.task != task:
-        logger.warning("checkpoint %s was trained on %s, evaluating on %s", path, policy.task, task)
-    return run_episodes(env, policy, episodes, seed)
