@@ -3,7 +3,7 @@
 Usage: python benchmarks/bookflight.py --variant se-ar --steps 20000 [--runs runs/bookflight] [--out results]
 
 Each variant is one run folder (``--resume``d when it exists, so a long run can be continued in
-pieces) and one row of results/bookflight.md; the json keeps every row. A row is reproduced by
+pieces) and one row of results/bookflight.md per variant and ``--extra``; the json keeps every row. A row is reproduced by
 
     qweb train --task book-flight-form --steps N --out runs/bookflight/V --seed 0 <flags of V>
     qweb eval --task book-flight-form --policy runs/bookflight/V/checkpoint.pt --episodes 200 --seed 10000000 --json
@@ -23,6 +23,8 @@ from pathlib import Path
 
 from browser_env import env_id
 from trainers.bench import machine
+from trainers.checkpoint import load_checkpoint
+from trainers.dqn import BEST_NAME
 from trainers.experiment import evaluate_greedy, read_run, train_run
 
 TASK = "book-flight-form"
@@ -49,11 +51,17 @@ def run_variant(variant: str, steps: int, runs: Path, extra: list[str]) -> dict:
     ckpt = out / "checkpoint.pt"
     ev = evaluate_greedy(env_id(TASK), ckpt, EVAL_EPISODES, EVAL_SEED)
     ev_loops = evaluate_greedy(env_id(TASK), ckpt, EVAL_EPISODES, EVAL_SEED, avoid_loops=True)
+    best = None
+    if (out / BEST_NAME).exists():  # the best periodic evaluation's policy (trainers.dqn, own seed block)
+        best = {"step": load_checkpoint(out / BEST_NAME).counters["global_step"],
+                "success": evaluate_greedy(env_id(TASK), out / BEST_NAME, EVAL_EPISODES, EVAL_SEED)["success_rate"],
+                "success_avoid_loops": evaluate_greedy(env_id(TASK), out / BEST_NAME, EVAL_EPISODES, EVAL_SEED,
+                                                       avoid_loops=True)["success_rate"]}
     log = read_run(out)
     return {
-        "variant": variant, "name": name, "flags": " ".join([*COMMON, *flags, *extra]), "steps": steps,
-        "episodes": log.summary.get("episodes"), "success": ev["success_rate"], "mean_steps": ev["mean_steps"],
-        "success_avoid_loops": ev_loops["success_rate"],
+        "variant": variant, "name": name, "flags": " ".join([*COMMON, *flags, *extra]), "extra": " ".join(extra),
+        "steps": steps, "episodes": log.summary.get("episodes"), "success": ev["success_rate"],
+        "mean_steps": ev["mean_steps"], "success_avoid_loops": ev_loops["success_rate"], "best": best,
         "train_seconds": round(log.wall_seconds, 1), "paper": paper,
         "reach_99": log.first_reaching(0.99), "reach_paper": log.first_reaching(paper / 100) if paper else None,
         "time": log.summary.get("time", {}), "time_share": log.time_share,
@@ -63,7 +71,7 @@ def run_variant(variant: str, steps: int, runs: Path, extra: list[str]) -> dict:
 def write_table(rows: list[dict], out: Path) -> None:
     """results/bookflight.md from every stored row."""
     order = list(VARIANTS)
-    rows = sorted(rows, key=lambda r: order.index(r["variant"]))
+    rows = sorted(rows, key=lambda r: (order.index(r["variant"]), r.get("extra", "")))
     lines = [
         f"# QWeb variants on book-flight-form: greedy success on {EVAL_EPISODES} held-out episodes ({machine()})",
         "",
@@ -71,19 +79,25 @@ def write_table(rows: list[dict], out: Path) -> None:
         "resuming it if present, then evaluates seeds 10000000..10000199). Shared flags: `" + " ".join(COMMON) + "`.",
         "",
         "| variant | flags beyond shared | env steps | episodes | train wall-clock (s) | success % | "
-        "success % with --avoid-loops | paper % | first eval >= 99% (step, s) | browser / encode / act / update share |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "success % with --avoid-loops | best.pt success % (with loops; its step) | paper % | "
+        "first eval >= 99% (step, s) | browser / encode / act / update share |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        flags = " ".join(VARIANTS[r["variant"]][1]) or "(none)"
+        flags = " ".join([*VARIANTS[r["variant"]][1], *r.get("extra", "").split()]) or "(none)"
+        best = r.get("best")
+        best_text = (f"{100 * best['success']:.1f} ({100 * best['success_avoid_loops']:.1f}; {best['step']})"
+                     if best else "")
         reach = r.get("reach_99")
         reach_text = f"{reach['step']}, {reach['wall_seconds']:.0f}" if reach else "not reached"
         share = r.get("time_share", {})
         loops = f"{100 * r['success_avoid_loops']:.1f}" if r.get("success_avoid_loops") is not None else ""
         split = " / ".join(f"{100 * share.get(k, 0):.0f}%" for k in ("env", "encode", "act", "update"))
         lines.append(f"| {r['name']} | {flags} | {r['steps']} | {r['episodes']} | {r['train_seconds']} | "
-                     f"{100 * r['success']:.1f} | {loops} | {r['paper']} | {reach_text} | {split} |")
-    lines += ["", "Time shares are of the run's timed wall-clock (browser steps and resets, observation encoding, "
+                     f"{100 * r['success']:.1f} | {loops} | {best_text} | {r['paper']} | {reach_text} | {split} |")
+    lines += ["", "best.pt is the policy of the run's best periodic evaluation (20 episodes on a seed block of its "
+              "own, trainers/dqn.py), tested here on the same 200 held-out seeds as the final checkpoint.",
+              "", "Time shares are of the run's timed wall-clock (browser steps and resets, observation encoding, "
               "action selection, network updates; checkpoints and evaluations make up the rest)."]
     (out / "bookflight.md").write_text("\n".join(lines) + "\n")
 
@@ -103,7 +117,8 @@ def main() -> None:
     row = run_variant(args.variant, args.steps, Path(args.runs), extra)
     store = out / "bookflight.json"
     rows = json.loads(store.read_text())["rows"] if store.exists() else []
-    rows = [r for r in rows if r["variant"] != row["variant"]] + [row]
+    same = lambda r: (r["variant"], r.get("extra", "")) == (row["variant"], row["extra"])  # noqa: E731
+    rows = [r for r in rows if not same(r)] + [row]
     store.write_text(json.dumps({"machine": machine(), "rows": rows}, indent=1) + "\n")
     write_table(rows, out)
     print(json.dumps(row), flush=True)

@@ -21,6 +21,8 @@ from pathlib import Path
 
 from browser_env import env_id
 from trainers.bench import machine
+from trainers.checkpoint import load_checkpoint
+from trainers.dqn import BEST_NAME
 from trainers.experiment import evaluate_greedy, read_run, train_run
 
 TASK = "book-flight-form"
@@ -55,13 +57,19 @@ def main() -> None:
     original = evaluate_greedy(original_id, ckpt, EVAL_EPISODES, EVAL_SEED)
     meta_loops = evaluate_greedy(meta_id, ckpt, EVAL_EPISODES, EVAL_SEED, avoid_loops=True, inet=inet)
     original_loops = evaluate_greedy(original_id, ckpt, EVAL_EPISODES, EVAL_SEED, avoid_loops=True)
+    best = None
+    if (run / BEST_NAME).exists():  # chosen on INET's tasks of the periodic evaluations (trainers.meta)
+        best_ckpt = run / BEST_NAME
+        best = {"step": load_checkpoint(best_ckpt).counters["global_step"],
+                "meta_success": evaluate_greedy(meta_id, best_ckpt, EVAL_EPISODES, EVAL_SEED, inet=inet)["success_rate"],
+                "original_success": evaluate_greedy(original_id, best_ckpt, EVAL_EPISODES, EVAL_SEED)["success_rate"]}
     log = read_run(run)
     row = {"steps": args.steps, "episodes": log.summary.get("episodes"), "train_seconds": round(log.wall_seconds, 1),
            "flags": " ".join([*FLAGS, *extra]), "inet": args.inet, "meta_success": meta["success_rate"],
            "original_success": original["success_rate"],
            "meta_success_avoid_loops": meta_loops["success_rate"],
            "original_success_avoid_loops": original_loops["success_rate"], "meta_mean_steps": meta["mean_steps"],
-           "original_mean_steps": original["mean_steps"], "time": log.summary.get("time", {})}
+           "original_mean_steps": original["mean_steps"], "best": best, "time": log.summary.get("time", {})}
     out = Path(args.out)
     out.mkdir(exist_ok=True)
     (out / "metaqweb.json").write_text(json.dumps({"machine": machine(), "row": row}, indent=1) + "\n")
@@ -82,6 +90,10 @@ def main() -> None:
         f"| original environment | {100 * original['success_rate']:.1f} | {original['mean_steps']:.2f} | "
         f"{100 * original_loops['success_rate']:.1f} | 99 |",
         "",
+        *([f"best.pt (the policy of the best periodic evaluation on INET's tasks, step {best['step']}; the "
+           "choice sees neither the original environment nor these test seeds): "
+           f"{100 * best['meta_success']:.1f}% on INET-generated instructions, "
+           f"{100 * best['original_success']:.1f}% on the original environment.", ""] if best else []),
         f"Training: {args.steps} env steps, {row['episodes']} episodes, {row['train_seconds']} s wall-clock.",
     ]
     (out / "metaqweb.md").write_text("\n".join(lines) + "\n")

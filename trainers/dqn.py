@@ -30,6 +30,11 @@ Choices worth knowing:
 - Counters count env steps summed over envs (``global_step``), so ``train_freq``,
   ``learning_starts``, ``target_update_interval``, the intervals and ``total_steps`` mean
   the same thing whatever ``num_envs`` is; the run stops at exactly ``total_steps``.
+- Every periodic evaluation that scores at least as well as all before it (success, then
+  mean reward; ties to the later one) also writes ``best.pt``, a full checkpoint of that
+  moment. Evaluations use their own held-out block of seeds, so a benchmark that tests
+  best.pt on its test block still tests on unseen episodes; the 20-episode evaluations are
+  noisy, which is why benchmarks report both best.pt and the final checkpoint.
 - Seeds: see ``trainers.seeding`` (training ``S * 1_000_000 + i``, evaluation a fixed
   held-out block above every training seed). Training episode ``i`` is the ``i``-th one
   started, whichever env it runs in.
@@ -76,6 +81,8 @@ logger = logging.getLogger(__name__)
 
 CHECKPOINT_NAME = "checkpoint.pt"
 REPLAY_NAME = "replay.pt"
+BEST_NAME = "best.pt"
+"""The policy of the best periodic evaluation so far (``Trainer.keep_best``)."""
 
 
 @dataclass
@@ -175,6 +182,7 @@ class Trainer:
         self.timers = Timers()
         self.elapsed_before = 0.0
         self.last_eval: dict[str, Any] = {}
+        self.best_score: tuple[float, ...] | None = None
         if resume:
             self._restore()
         self.metrics = MetricsWriter(self.out / "metrics.jsonl", resume_step=self.global_step if resume else None)
@@ -193,7 +201,12 @@ class Trainer:
     def save(self) -> None:
         """Write replay.pt then checkpoint.pt (each atomically), then the learning curve."""
         self.rb.save(self.out / REPLAY_NAME)
-        ckpt = Checkpoint(
+        save_checkpoint(self.out / CHECKPOINT_NAME, self._checkpoint())
+        self.plot()
+
+    def _checkpoint(self, **extra: Any) -> Checkpoint:
+        """The run's state now, as a checkpoint (``extra`` added to its plain values)."""
+        return Checkpoint(
             task=self.task,
             model=self.model.state_dict(),
             target=self.target.state_dict(),
@@ -208,10 +221,29 @@ class Trainer:
                 "elapsed_seconds": self.elapsed(),
                 "timers": dict(self.timers.seconds),
                 "schedule_steps": self.schedule_steps,
+                **extra,
             },
         )
-        save_checkpoint(self.out / CHECKPOINT_NAME, ckpt)
-        self.plot()
+
+    def selection_score(self) -> tuple[float, float]:
+        """What ranks the last evaluation for ``best.pt``: (success rate, mean reward)."""
+        return float(self.last_eval["success_rate"]), float(self.last_eval["mean_reward"])
+
+    def keep_best(self) -> bool:
+        """Write best.pt when the last evaluation scores at least as well as every one before.
+
+        The periodic evaluation runs on its own held-out block (``trainers.seeding``), never
+        the one a benchmark tests on, so choosing a checkpoint by it leaves the test unseen.
+        Ties go to the later policy (trained longer). Returns whether best.pt was written.
+        """
+        score = self.selection_score()
+        if self.best_score is not None and score < self.best_score:
+            return False
+        self.best_score = score
+        with self.timers.time("checkpoint"):
+            save_checkpoint(self.out / BEST_NAME, self._checkpoint(best_score=list(score)))
+        logger.info("step %d: best.pt (score %s)", self.global_step, score)
+        return True
 
     def _restore(self) -> None:
         ckpt = load_checkpoint(self.out / CHECKPOINT_NAME)
@@ -239,6 +271,8 @@ class Trainer:
         self.elapsed_before = float(ckpt.extra.get("elapsed_seconds", 0.0))
         self.timers = Timers(ckpt.extra.get("timers"))
         self.schedule_steps = int(ckpt.extra.get("schedule_steps", self.total_steps))  # older checkpoints: none saved
+        if (self.out / BEST_NAME).exists():  # it may be newer than checkpoint.pt, so its own score counts
+            self.best_score = tuple(load_checkpoint(self.out / BEST_NAME).extra.get("best_score", ())) or None
         logger.info("resumed %s at step %d, episode %d", self.out, self.global_step, self.episodes)
 
     def elapsed(self) -> float:
@@ -421,6 +455,7 @@ class Trainer:
                     continue
                 if dqn.eval_interval > 0 and self.global_step >= next_eval:
                     self.evaluate(envs.eval_env())
+                    self.keep_best()
                     next_eval = self._next_multiple(dqn.eval_interval)
                 if dqn.checkpoint_interval > 0 and self.global_step >= next_ckpt:
                     if any(e is not None for e in episodes):
@@ -431,6 +466,7 @@ class Trainer:
                 self.start_episodes(envs, episodes, [i for i in every if episodes[i] is None])
             if self.last_eval.get("global_step") != self.global_step:  # not just evaluated at an episode end
                 self.evaluate(envs.eval_env())
+                self.keep_best()
             with self.timers.time("checkpoint"):
                 self.save()
         finally:

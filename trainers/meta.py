@@ -252,6 +252,11 @@ class MetaTrainer(Trainer):
                     self.global_step, meta["success_rate"], original["success_rate"])
         return original
 
+    def selection_score(self) -> tuple[float, float]:
+        """best.pt is chosen on INET's tasks: the original environment's reward needs the page's oracle."""
+        meta = self.last_eval["meta"]
+        return float(meta["success_rate"]), float(meta["mean_reward"])
+
     def run(self):  # noqa: ANN201 - trainers.dqn.TrainResult
         """Train as the DQN trainer does; close the original-env page afterwards."""
         try:

@@ -11,7 +11,7 @@ import pytest
 import torch
 
 from agent import QWebConfig
-from trainers.checkpoint import CheckpointError, load_checkpoint
+from trainers.checkpoint import CheckpointError, load_checkpoint, load_policy
 from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
 from trainers.dqn import Trainer
 from trainers.metrics import read_metrics
@@ -106,3 +106,22 @@ def test_resuming_to_more_steps_keeps_the_exploration_schedule(tmp_path):
             if m.get("rollout/exploration_eps") is not None and m["global_step"] > 120]
     assert late and max(late) == pytest.approx(dqn.exploration_final_eps)
     assert load_checkpoint(tmp_path / "checkpoint.pt").extra["schedule_steps"] == 120
+
+
+def test_best_checkpoint_holds_the_best_evaluation_and_survives_resume(tmp_path):
+    trainer(tmp_path, 260).run()
+    evals = [(m["eval/success_rate"], m["eval/mean_reward"], m["global_step"])
+             for m in read_metrics(tmp_path / "metrics.jsonl") if "eval/success_rate" in m]
+    assert len(evals) >= 3
+    top = max(score[:2] for score in evals)
+    chosen_step = max(step for *score, step in evals if tuple(score) == top)  # ties go to the later one
+    best = load_checkpoint(tmp_path / "best.pt")
+    assert tuple(best.extra["best_score"]) == top
+    assert best.counters["global_step"] == chosen_step
+    policy = load_policy(tmp_path / "best.pt")  # a policy like any checkpoint
+    assert policy.counters["global_step"] == chosen_step
+    resumed = trainer(tmp_path, 300, resume=True)
+    assert resumed.best_score == top  # from best.pt, which can be newer than checkpoint.pt
+    resumed.last_eval = {"success_rate": top[0] - 0.1, "mean_reward": top[1]}
+    assert not resumed.keep_best()  # a worse evaluation leaves best.pt alone
+    assert load_checkpoint(tmp_path / "best.pt").counters["global_step"] == chosen_step

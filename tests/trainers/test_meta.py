@@ -10,6 +10,7 @@ from agent.inet import INETConfig
 from browser_env import make_env
 from browser_env.env import WebEnv
 from tests.trainers.conftest import element
+from trainers.checkpoint import load_checkpoint
 from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
 from trainers.inet_trainer import INETTrainer
 from trainers.meta import MetaGoal, MetaTaskEnv, MetaTrainer, locator, satisfied
@@ -126,6 +127,10 @@ def test_meta_trainer_runs_end_to_end_without_the_oracle(inet_checkpoint, no_ora
     lines = read_metrics(tmp_path / "metrics.jsonl")
     assert any("eval/meta_success_rate" in line and "eval/success_rate" in line for line in lines)
     assert "meta" in result.eval
+    meta_scores = [(line["eval/meta_success_rate"], line["eval/meta_mean_reward"]) for line in lines
+                   if "eval/meta_success_rate" in line]
+    # best.pt is chosen on INET's tasks (the original env's reward needs the oracle)
+    assert tuple(load_checkpoint(tmp_path / "best.pt").extra["best_score"]) == max(meta_scores)
     with pytest.raises(ValueError):
         MetaTrainer(TASK, inet_checkpoint, QWebConfig(), dqn, RewardConfig(), CurriculumConfig(kind="warm-start"),
                     total_steps=10, out_dir=tmp_path / "x", progress=False)
