@@ -60,9 +60,10 @@ class WebEnv(gym.Env):
     ``reset(seed=S)`` starts the page's episode S without reloading the page: same seed and
     same actions give the same observations and rewards. Options: ``warm_start_p``
     (curriculum warm-start, Algorithm 1), ``goal_subset`` (goal simulation: goal item indices
-    that make the sub-goal, reached as soon as they hold) and ``goal_subset_end`` (the sub-goal
+    that make the sub-goal, reached as soon as they hold), ``goal_subset_end`` (the sub-goal
     also takes the page's own end: the episode ends as the page ends it, its submit, and
-    succeeds when the subset's items hold).
+    succeeds when the subset's items hold) and ``goal_subset_instruction`` (the observation
+    shows only the sub-goal's instruction fields: those its items name, in page order).
 
     ## Episode End
     Terminated when the task ends (an answer or submit click) or the page navigates away;
@@ -103,6 +104,8 @@ class WebEnv(gym.Env):
         self._loaded = False
         self._obs: dict[str, Any] | None = None
         self._fields: list[list[str]] = []
+        self._page_field: list[int] = []
+        self._narrow = False
         self._potential = 0.0
         self._steps = 0
         self._done = True
@@ -200,6 +203,7 @@ class WebEnv(gym.Env):
         page_seed = int(seed) if seed is not None else int(self.np_random.integers(0, 2**31 - 1))
         warm_p = float(options.pop("warm_start_p", 0.0))
         page_options = {}
+        self._narrow = bool(options.pop("goal_subset_instruction", False))
         if options.get("goal_subset") is not None:
             page_options["goal_subset"] = [int(i) for i in options.pop("goal_subset")]
             page_options["goal_subset_end"] = bool(options.pop("goal_subset_end", False))
@@ -212,6 +216,9 @@ class WebEnv(gym.Env):
         if self.task.fields_from_utterance is not None:
             instruction["fields"] = [list(kv) for kv in self.task.fields_from_utterance(instruction["utterance"])]
         self._fields = instruction["fields"]
+        self._page_field = list(range(len(self._fields)))  # shown field -> the page's field index
+        if self._narrow and instruction.get("goal_subset") is not None:
+            self._narrow_fields(instruction)
         if warm_p > 0:
             out = self._warm_start(instruction, page_seed, warm_p)
         self._steps = 0
@@ -222,6 +229,15 @@ class WebEnv(gym.Env):
         info.update(instruction=instruction["fields"], utterance=instruction["utterance"], goal=instruction["goal"])
         info["seed"] = page_seed
         return self._obs, info
+
+    def _narrow_fields(self, instruction: dict) -> None:
+        # Goal simulation with the sub-instruction: the fields the sub-goal's items name. A
+        # sub-goal naming none (only the submit, or items without a field) keeps them all.
+        keys = {instruction["goal"][i].get("field") for i in instruction["goal_subset"]} - {None}
+        shown = [i for i, (key, _) in enumerate(self._fields) if key in keys]
+        if shown:
+            self._page_field = shown
+            self._fields = [self._fields[i] for i in shown]
 
     def _start(self, page_seed: int, page_options: dict) -> dict:
         if self.task.reload_on_reset or not self._loaded or not self._on_task_page():
@@ -354,7 +370,9 @@ class WebEnv(gym.Env):
         refs = [e["ref"] for e in self._obs["elements"]]
         if a["ref"] not in refs:
             raise RuntimeError(f"{self.task.name}: oracle chose an element outside the observed tree (ref {a['ref']})")
-        return {"element": refs.index(a["ref"]), "kind": 0 if a["kind"] == "click" else 1, "field": max(0, a["field"])}
+        page_field = max(0, a["field"])
+        field = self._page_field.index(page_field) if page_field in self._page_field else 0
+        return {"element": refs.index(a["ref"]), "kind": 0 if a["kind"] == "click" else 1, "field": field}
 
     def set_instruction_fields(self, fields: list[tuple[str, str]] | list[list[str]]) -> None:
         """Replace the instruction the agent sees and types from, for the rest of the episode.
@@ -366,6 +384,7 @@ class WebEnv(gym.Env):
         if self._done or self._obs is None:
             raise RuntimeError("set_instruction_fields() needs a running episode; call reset() first")
         self._fields = [[str(k), str(v)] for k, v in fields]
+        self._page_field = list(range(len(self._fields)))
 
     def snapshot_html(self) -> str:
         """The current page as HTML with live state in ``data-qweb-*`` attributes."""

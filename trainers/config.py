@@ -103,6 +103,8 @@ class CurriculumConfig:
     """Warm-start: probability that the oracle pre-solves each goal item at step 0."""
     decay_steps: int = 5000
     """Env steps over which p decays to 0 (warm-start) or K grows to all goal items (goal-sim)."""
+    subgoal_instruction: Literal["subset", "full"] = "subset"
+    """Goal-sim: the agent sees the sub-goal's instruction fields only (subset) or all (full)."""
 
 
 # Each config class has its own option prefix so that names never collide

@@ -86,8 +86,14 @@ def curriculum_options(
         if k >= candidates:
             return {}, 1.0
         subset = sorted(int(i) for i in rng.choice(candidates, size=k, replace=False))
+        narrow = config.subgoal_instruction == "subset"
+        if narrow and subset == [n_goal]:
+            # "Just submit" has no instruction of its own to show: draw one goal item instead.
+            subset = [int(rng.integers(n_goal))]
         options: dict = {"goal_subset": [i for i in subset if i < n_goal]}
         if end:
             options["goal_subset_end"] = n_goal in subset
+        if narrow:
+            options["goal_subset_instruction"] = True
         return options, k / candidates
     return {}, 0.0

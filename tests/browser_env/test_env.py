@@ -184,6 +184,22 @@ def test_goal_subset_with_the_pages_end_waits_for_its_submit(envs):
     assert term and not info["success"] and r == -1.0
 
 
+def test_goal_subset_instruction_shows_only_the_sub_goals_fields(envs):
+    env = envs("book-flight-form")
+    obs, info = env.reset(seed=5)
+    keys = [f["key"] for f in obs["fields"]]
+    assert len(keys) == 3 and [g["field"] for g in info["goal"]] == keys
+    obs, info = env.reset(seed=5, options={"goal_subset": [1], "goal_subset_end": True, "goal_subset_instruction": True})
+    assert [f["key"] for f in obs["fields"]] == [keys[1]]  # only the destination is asked for
+    assert len(info["instruction"]) == 3  # info keeps the page's whole instruction
+    action = env.oracle_action()
+    assert action["kind"] == 1 and action["field"] == 0  # the page's field 1 is shown as field 0
+    obs, r, term, _, info = env.step(action)
+    assert info["satisfied"] == [True] and not term
+    obs, _ = env.reset(seed=5)
+    assert [f["key"] for f in obs["fields"]] == keys  # the next plain episode asks for everything again
+
+
 def test_render_gives_an_rgb_array():
     env = browser_env.make_env("click-test", render_mode="rgb_array")
     try:

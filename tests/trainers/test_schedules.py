@@ -63,10 +63,20 @@ def test_training_and_evaluation_seeds_are_disjoint():
 
 def test_goal_simulation_can_draw_the_pages_own_end():
     rng = np.random.default_rng(0)
-    goal = CurriculumConfig(kind="goal-sim", decay_steps=90)
+    goal = CurriculumConfig(kind="goal-sim", decay_steps=90, subgoal_instruction="full")
     drawn = [curriculum_options(goal, 0, 3, rng, end=True)[0] for _ in range(80)]
     assert all(len(o["goal_subset"]) + o["goal_subset_end"] == 1 for o in drawn)  # K = 1 of 3 items + the end
     assert 10 < sum(o["goal_subset_end"] for o in drawn) < 40  # the end is one of 4 candidates
     opts, level = curriculum_options(goal, 60, 3, rng, end=True)  # K = 1 + 60/90 * 3 = 3 of 4
     assert len(opts["goal_subset"]) + opts["goal_subset_end"] == 3 and level == pytest.approx(0.75)
     assert curriculum_options(goal, 90, 3, rng, end=True) == ({}, 1.0)  # K = 4: the whole task
+
+
+def test_goal_simulation_with_the_sub_instruction_never_draws_submit_alone():
+    rng = np.random.default_rng(0)
+    goal = CurriculumConfig(kind="goal-sim", decay_steps=90)  # subgoal_instruction="subset", the default
+    drawn = [curriculum_options(goal, 0, 3, rng, end=True)[0] for _ in range(80)]
+    assert all(o["goal_subset_instruction"] for o in drawn)
+    assert all(len(o["goal_subset"]) == 1 and not o["goal_subset_end"] for o in drawn)  # K = 1: one item to show
+    later = [curriculum_options(goal, 30, 3, rng, end=True)[0] for _ in range(80)]  # K = 2 of 4
+    assert any(o["goal_subset_end"] for o in later) and all(o["goal_subset"] for o in later)
