@@ -67,6 +67,7 @@ class FakeFormEnv(gymnasium.Env):
             self.value = self.word
         options.pop("goal_subset", None)
         options.pop("goal_subset_end", None)
+        options.pop("goal_subset_instruction", None)  # one field: nothing to narrow
         assert not options, options
         self.elements = self._obs()["elements"]
         info = self._info()
