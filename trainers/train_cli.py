@@ -133,6 +133,7 @@ def run_train(args: argparse.Namespace) -> int:
         "eval": result.eval,
         "time": {k: round(v, 2) for k, v in result.timers.items()},
         "out": result.out_dir,
+        "best_score": list(trainer.best_score) if trainer.best_score is not None else None,
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     ev = result.eval
@@ -144,6 +145,8 @@ def run_train(args: argparse.Namespace) -> int:
     if "meta" in ev:
         print(f"on INET-generated tasks: success {ev['meta']['success_rate']:.3f}, mean reward {ev['meta']['mean_reward']:.3f}")
     print(f"checkpoint: {out / 'checkpoint.pt'}  curve: {out / 'learning_curve.png'}")
+    if trainer.best_score is not None:
+        print(f"best evaluation so far (success {trainer.best_score[0]:.3f}): {out / 'best.pt'}")
     return 0
 
 

@@ -96,6 +96,9 @@ def test_cli_train_resume_and_eval(tmp_path):
     assert resumed.returncode == 0, resumed.stderr
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert summary["global_step"] == 80
+    assert summary["best_score"] is not None and "best.pt" in resumed.stdout
+    best = qweb("eval", "--task", "click-test", "--policy", f"{run}/best.pt", "--episodes", "2", "--json")
+    assert best.returncode == 0 and json.loads(best.stdout)["policy"].endswith("best.pt"), best.stderr
     ev = qweb("eval", "--task", "click-test", "--policy", f"{run}/checkpoint.pt", "--episodes", "3", "--json")
     assert ev.returncode == 0, ev.stderr
     result = json.loads(ev.stdout)
