@@ -23,9 +23,7 @@ from pathlib import Path
 
 from browser_env import env_id
 from trainers.bench import machine
-from trainers.checkpoint import load_checkpoint
-from trainers.dqn import BEST_NAME
-from trainers.experiment import evaluate_greedy, read_run, train_run
+from trainers.experiment import best_checkpoint, evaluate_greedy, read_run, train_run
 
 TASK = "book-flight-form"
 EVAL_SEED = 10_000_000
@@ -52,10 +50,11 @@ def run_variant(variant: str, steps: int, runs: Path, extra: list[str]) -> dict:
     ev = evaluate_greedy(env_id(TASK), ckpt, EVAL_EPISODES, EVAL_SEED)
     ev_loops = evaluate_greedy(env_id(TASK), ckpt, EVAL_EPISODES, EVAL_SEED, avoid_loops=True)
     best = None
-    if (out / BEST_NAME).exists():  # the best periodic evaluation's policy (trainers.dqn, own seed block)
-        best = {"step": load_checkpoint(out / BEST_NAME).counters["global_step"],
-                "success": evaluate_greedy(env_id(TASK), out / BEST_NAME, EVAL_EPISODES, EVAL_SEED)["success_rate"],
-                "success_avoid_loops": evaluate_greedy(env_id(TASK), out / BEST_NAME, EVAL_EPISODES, EVAL_SEED,
+    if (found := best_checkpoint(out)) is not None:  # the best periodic evaluation's policy (own seed block)
+        path, step = found
+        best = {"step": step,
+                "success": evaluate_greedy(env_id(TASK), path, EVAL_EPISODES, EVAL_SEED)["success_rate"],
+                "success_avoid_loops": evaluate_greedy(env_id(TASK), path, EVAL_EPISODES, EVAL_SEED,
                                                        avoid_loops=True)["success_rate"]}
     log = read_run(out)
     return {

@@ -21,9 +21,7 @@ from pathlib import Path
 
 from browser_env import env_id
 from trainers.bench import machine
-from trainers.checkpoint import load_checkpoint
-from trainers.dqn import BEST_NAME
-from trainers.experiment import evaluate_greedy, read_run, train_run
+from trainers.experiment import best_checkpoint, evaluate_greedy, read_run, train_run
 
 TASK = "book-flight-form"
 EVAL_SEED = 10_000_000
@@ -58,9 +56,9 @@ def main() -> None:
     meta_loops = evaluate_greedy(meta_id, ckpt, EVAL_EPISODES, EVAL_SEED, avoid_loops=True, inet=inet)
     original_loops = evaluate_greedy(original_id, ckpt, EVAL_EPISODES, EVAL_SEED, avoid_loops=True)
     best = None
-    if (run / BEST_NAME).exists():  # chosen on INET's tasks of the periodic evaluations (trainers.meta)
-        best_ckpt = run / BEST_NAME
-        best = {"step": load_checkpoint(best_ckpt).counters["global_step"],
+    if (found := best_checkpoint(run)) is not None:  # chosen on INET's tasks of the periodic evaluations
+        best_ckpt, step = found
+        best = {"step": step,
                 "meta_success": evaluate_greedy(meta_id, best_ckpt, EVAL_EPISODES, EVAL_SEED, inet=inet)["success_rate"],
                 "original_success": evaluate_greedy(original_id, best_ckpt, EVAL_EPISODES, EVAL_SEED)["success_rate"]}
     log = read_run(run)

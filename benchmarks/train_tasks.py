@@ -16,9 +16,7 @@ from pathlib import Path
 
 from browser_env import env_id
 from trainers.bench import machine
-from trainers.checkpoint import load_checkpoint
-from trainers.dqn import BEST_NAME
-from trainers.experiment import evaluate_greedy, read_run, train_run
+from trainers.experiment import best_checkpoint, evaluate_greedy, read_run, train_run
 
 PAPER_QWEB = {
     "click-button": 100, "click-collapsible": 100, "click-dialog": 100, "click-link": 100, "click-tab": 100,
@@ -34,9 +32,8 @@ def run_row(task: str, steps: int, extra: list[str], runs: Path) -> dict:
     train_run(["--task", task, "--steps", str(steps), "--seed", "0", "--no-progress", *extra], out)
     ev = evaluate_greedy(env_id(task), out / "checkpoint.pt", 100, EVAL_SEED)
     best = None
-    if (out / BEST_NAME).exists():  # the best periodic evaluation's policy (its own seed block, trainers.dqn)
-        best = {"step": load_checkpoint(out / BEST_NAME).counters["global_step"],
-                "success": evaluate_greedy(env_id(task), out / BEST_NAME, 100, EVAL_SEED)["success_rate"]}
+    if (found := best_checkpoint(out)) is not None:  # the best periodic evaluation's policy (own seed block)
+        best = {"step": found[1], "success": evaluate_greedy(env_id(task), found[0], 100, EVAL_SEED)["success_rate"]}
     log = read_run(out)
     return {"task": task, "steps": steps, "extra": " ".join(extra), "success": ev["success_rate"],
             "mean_reward": ev["mean_reward"], "best": best, "train_seconds": round(log.wall_seconds, 1),

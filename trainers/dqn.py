@@ -45,7 +45,6 @@ from __future__ import annotations
 import dataclasses
 import logging
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -68,6 +67,7 @@ from browser_env.rewards import potential_reward
 from trainers.checkpoint import Checkpoint, CheckpointError, check_compatible, load_checkpoint, save_checkpoint
 from trainers.collect import IDLE_ACTION, SingleEnv, VectorEnvs, make_training_envs
 from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
+from trainers.episode import Episode, TrainResult
 from trainers.evaluate import GreedyPolicy
 from trainers.learner import NStepAccumulator, behaviour_actions, sync_target, td_update
 from trainers.metrics import EpisodeWindow, MetricsWriter, Timers
@@ -83,44 +83,6 @@ CHECKPOINT_NAME = "checkpoint.pt"
 REPLAY_NAME = "replay.pt"
 BEST_NAME = "best.pt"
 """The policy of the best periodic evaluation so far (``Trainer.keep_best``)."""
-
-
-@dataclass
-class TrainResult:
-    """What a finished run reports."""
-
-    global_step: int
-    """Env steps taken in total (including before a resume)."""
-    episodes: int
-    """Training episodes finished."""
-    eval: dict[str, Any]
-    """The last greedy evaluation (``run_episodes`` output, without per_episode)."""
-    timers: dict[str, float]
-    """Cumulative seconds per activity."""
-    out_dir: str
-    """The run folder."""
-
-
-@dataclass
-class Episode:
-    """The running training episode of one env."""
-
-    enc: Any
-    """Encoded current observation."""
-    potential: float
-    """Potential of the current state (reward augmentation)."""
-    level: float
-    """Curriculum level it started with (p or K / n_goal)."""
-    nstep: NStepAccumulator
-    """Its transitions waiting for their n-step return."""
-    reward: float = 0.0
-    """Env reward so far."""
-    length: int = 0
-    """Steps so far."""
-    noops: NoopMemory | None = None
-    """Its no-ops so far (``DQNConfig.avoid_noops``)."""
-    key: int = 0
-    """``agent.page_key`` of the current observation (with ``noops``)."""
 
 
 class Trainer:

@@ -64,6 +64,17 @@ def evaluate_greedy(env_id: str, checkpoint: str | Path, episodes: int, seed: in
     return {k: v for k, v in result.items() if k != "per_episode"}
 
 
+def best_checkpoint(out: str | Path) -> tuple[Path, int] | None:
+    """The run folder's best.pt (the best periodic evaluation's policy) and its step, or None."""
+    from trainers.checkpoint import load_checkpoint
+    from trainers.dqn import BEST_NAME
+
+    path = Path(out) / BEST_NAME
+    if not path.exists():
+        return None
+    return path, int(load_checkpoint(path).counters["global_step"])
+
+
 @dataclass(frozen=True)
 class RunLog:
     """What a run folder says about its own run."""

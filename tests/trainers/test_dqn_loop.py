@@ -14,6 +14,7 @@ from agent import QWebConfig
 from trainers.checkpoint import CheckpointError, load_checkpoint, load_policy
 from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
 from trainers.dqn import Trainer
+from trainers.experiment import best_checkpoint
 from trainers.metrics import read_metrics
 from trainers.rollout import RandomPolicy, run_episodes
 from trainers.seeding import EVAL_SEED_BASE
@@ -118,6 +119,8 @@ def test_best_checkpoint_holds_the_best_evaluation_and_survives_resume(tmp_path)
     best = load_checkpoint(tmp_path / "best.pt")
     assert tuple(best.extra["best_score"]) == top
     assert best.counters["global_step"] == chosen_step
+    assert best_checkpoint(tmp_path) == (tmp_path / "best.pt", chosen_step)  # what the benchmarks test
+    assert best_checkpoint(tmp_path / "nowhere") is None
     policy = load_policy(tmp_path / "best.pt")  # a policy like any checkpoint
     assert policy.counters["global_step"] == chosen_step
     resumed = trainer(tmp_path, 300, resume=True)
