@@ -91,17 +91,27 @@ class GreedyPolicy:
         if self.noops is not None:
             self.noops.reset()
 
-    def act(self, env: Any, obs: dict, info: dict | None = None) -> dict:
-        """The greedy action (signature of ``trainers.rollout.Policy``; env unused)."""
+    def decide(self, obs: dict, info: dict | None = None) -> tuple[dict, QOutput]:
+        """The action this policy takes in ``obs`` and the Q values it chose it from.
+
+        With a no-op or loop memory the returned Q values are those left after its
+        exclusions (what ``qweb record`` shows), and the memory records the action.
+        """
+        q = self.q_values(obs)
         if self.noops is None:
-            return self.greedy_action(obs)
+            return self.action_from_q(q), q
         if info is not None and info.get("steps") == 0:
             self.noops.reset()  # a reset observation (also when begin() was not called)
         key = page_key(obs)
         self.noops.observe(key)
-        action = self.action_from_q(self.noops.exclude(self.q_values(obs), key))
+        q = self.noops.exclude(q, key)
+        action = self.action_from_q(q)
         self.noops.acted(key, (action["element"], action["kind"], action["field"]))
-        return action
+        return action, q
+
+    def act(self, env: Any, obs: dict, info: dict | None = None) -> dict:
+        """The greedy action (signature of ``trainers.rollout.Policy``; env unused)."""
+        return self.decide(obs, info)[0]
 
 
 def make_checkpoint_policy(path: str | os.PathLike, avoid_loops: bool = False) -> GreedyPolicy:

@@ -88,8 +88,8 @@ def record_episode(env: Any, policy: Any, seed: int, folder: Path) -> dict[str, 
 
     Args:
         env: the task's environment (the unwrapped env exposes ``page``).
-        policy: a ``trainers.rollout.Policy``; if it has ``q_values(obs)`` and
-            ``action_from_q(q)`` (``GreedyPolicy``) the trace holds its Q-values.
+        policy: a ``trainers.rollout.Policy``; if it has ``decide(obs, info)``
+            (``GreedyPolicy``) the trace holds the Q-values it acted on.
         seed: episode seed.
         folder: the episode folder (created).
 
@@ -109,9 +109,8 @@ def record_episode(env: Any, policy: Any, seed: int, folder: Path) -> dict[str, 
             shot = f"step_{step:02d}.png"
             page.screenshot(path=str(folder / shot))
             q_top = None
-            if hasattr(policy, "q_values") and hasattr(policy, "action_from_q"):
-                q = policy.q_values(obs)
-                action = policy.action_from_q(q)
+            if hasattr(policy, "decide"):  # GreedyPolicy: acts as in `qweb eval`, no-op memory included
+                action, q = policy.decide(obs, info)
                 q_top = top_q_values(q, obs, action)
             else:
                 action = policy.act(env, obs, info)

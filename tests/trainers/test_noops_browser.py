@@ -41,3 +41,29 @@ def test_untrained_greedy_policy_stalls_only_without_the_memory(avoid: bool) -> 
         assert repeats == 0
     else:
         assert repeats > 0, "the untrained net was expected to repeat a no-op (the case the memory is for)"
+
+
+def test_record_takes_the_actions_eval_takes(tmp_path) -> None:
+    """`qweb record` of a policy with the no-op memory replays `qweb eval`'s episode, step for step.
+
+    The recorder once asked the network for its argmax directly, so a policy trained with
+    --avoid-noops (or recorded with --avoid-loops) looped in the trace where eval moved on.
+    """
+    import json
+
+    from trainers.record import record
+    from trainers.rollout import run_episodes
+
+    torch.manual_seed(0)
+    config = QWebConfig()
+    policy = GreedyPolicy(QWeb(config), Vocabulary(), config, avoid_noops=True)
+    env = make_env("book-flight-form")
+    try:
+        evaluated = run_episodes(env, policy, 1, seed=3)["per_episode"][0]
+        recorded = record(env, policy, 1, tmp_path, seed=3)[0]
+    finally:
+        env.close()
+    lines = [json.loads(line) for line in (tmp_path / "episode_000" / "trace.jsonl").read_text().splitlines()]
+    assert (recorded["steps"], recorded["reward"]) == (evaluated["steps"], evaluated["reward"])
+    moves = {(r["action"]["element"], r["action"]["kind"]) for r in lines}
+    assert len(lines) == evaluated["steps"] and len(moves) > 1  # the untrained net's no-op is not repeated
