@@ -157,6 +157,7 @@ def check_compatible(
     configs: dict[str, dict[str, Any]] | None = None,
     vocab: dict[str, Any] | None = None,
     defaults: dict[str, dict[str, Any]] | None = None,
+    ignore: dict[str, frozenset[str]] | None = None,
 ) -> None:
     """Refuse a checkpoint whose task, configs or vocabulary differ from what is expected.
 
@@ -167,6 +168,7 @@ def check_compatible(
         vocab: expected ``Vocabulary.to_dict()``.
         defaults: per config, the default of every field; a field the checkpoint lacks (it was
             written before the field existed) counts as its default.
+        ignore: per config, fields allowed to differ.
 
     Raises:
         CheckpointError: naming the first differences.
@@ -183,7 +185,7 @@ def check_compatible(
         diffs = [
             f"{k}: checkpoint {saved.get(k, '<missing>')!r} vs {expected.get(k, '<missing>')!r}"
             for k in sorted(set(saved) | set(expected))
-            if _normalise(saved.get(k)) != _normalise(expected.get(k))
+            if k not in (ignore or {}).get(name, ()) and _normalise(saved.get(k)) != _normalise(expected.get(k))
         ]
         if diffs:
             more = f" (+{len(diffs) - 3} more)" if len(diffs) > 3 else ""

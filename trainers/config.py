@@ -27,6 +27,10 @@ class DQNConfig:
 
     learning_rate: float = 1e-3
     """Adam step size."""
+    final_learning_rate: float = 0.0
+    """Step size reached at the run's last step by a linear decay from lr_decay_start (0 = constant learning_rate)."""
+    lr_decay_start: int = 0
+    """Env step where the decay to final_learning_rate begins (a resume before it may change both)."""
     buffer_size: int = 25_000
     """Replay buffer capacity in transitions (the paper's 25000)."""
     learning_starts: int = 200

@@ -69,12 +69,18 @@ from trainers.collect import IDLE_ACTION, SingleEnv, VectorEnvs, make_training_e
 from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
 from trainers.episode import Episode, TrainResult
 from trainers.evaluate import GreedyPolicy
-from trainers.learner import NStepAccumulator, behaviour_actions, sync_target, td_update
+from trainers.learner import NStepAccumulator, behaviour_actions, set_learning_rate, sync_target, td_update
 from trainers.metrics import EpisodeWindow, MetricsWriter, Timers
 from trainers.plot import plot_learning_curve
 from trainers.replay import ReplayBuffer, ReplayFormatError
 from trainers.rollout import run_episodes
-from trainers.schedules import curriculum_options, exploration_eps
+from trainers.schedules import (
+    LR_SCHEDULE_FIELDS,
+    curriculum_options,
+    exploration_eps,
+    learning_rate,
+    lr_schedule_unused_before,
+)
 from trainers.seeding import EVAL_SEED_BASE, capture_rng, restore_rng, seed_everything, train_seed
 
 logger = logging.getLogger(__name__)
@@ -215,7 +221,14 @@ class Trainer:
             "reward": dataclasses.asdict(type(self.reward)()),
             "curriculum": dataclasses.asdict(type(self.curriculum)()),
         }
-        check_compatible(ckpt, task=self.task, configs=self.configs(), defaults=defaults)
+        step = int(ckpt.counters["global_step"])
+        saved = DQNConfig(**{k: v for k, v in {**defaults["dqn"], **ckpt.configs.get("dqn", {})}.items()
+                             if k in defaults["dqn"]})
+        # A learning-rate schedule that has not begun by the checkpoint's step in either config
+        # changed nothing yet: continuing with the new one is the run those flags give from scratch.
+        free = {"dqn": LR_SCHEDULE_FIELDS} if (lr_schedule_unused_before(saved, step)
+                                                and lr_schedule_unused_before(self.dqn, step)) else None
+        check_compatible(ckpt, task=self.task, configs=self.configs(), defaults=defaults, ignore=free)
         try:
             self.rb.load(self.out / REPLAY_NAME, obs_cls=EncodedObs)
         except ReplayFormatError as exc:
@@ -385,6 +398,7 @@ class Trainer:
                     # 3-4. sample and update
                     if self.global_step >= dqn.learning_starts and self.global_step % dqn.train_freq == 0:
                         with self.timers.time("update"):
+                            set_learning_rate(self.optimizer, learning_rate(dqn, self.total_steps, self.global_step))
                             for _ in range(dqn.gradient_steps):
                                 last = td_update(self.model, self.target, self.optimizer, self.rb, dqn)
                                 self.updates += 1
@@ -397,6 +411,7 @@ class Trainer:
                             **self.window.summary(), **last,
                             "rollout/episodes": self.episodes,
                             "rollout/exploration_eps": eps if dqn.exploration == "epsilon" else None,
+                            "train/learning_rate": self.optimizer.param_groups[0]["lr"],
                             "curriculum/p" if self.curriculum.kind != "goal-sim" else "curriculum/k_frac": ep.level,
                             "replay/size": len(self.rb),
                             "time/wall_seconds": round(self.elapsed(), 3),

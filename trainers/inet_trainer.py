@@ -33,11 +33,12 @@ from agent.inet import INET, INETConfig, encode_instruction_state, inet_actions,
 from trainers.checkpoint import Checkpoint, CheckpointError, check_compatible, load_checkpoint, save_checkpoint
 from trainers.config import DQNConfig, config_from_dict
 from trainers.dqn import sync_target
+from trainers.learner import set_learning_rate
 from trainers.instruction_env import InstructionEnv, InstructionSample, collect_pool, load_pool, save_pool
 from trainers.metrics import EpisodeWindow, MetricsWriter, Timers
 from trainers.plot import plot_learning_curve
 from trainers.replay import ReplayBuffer, ReplayFormatError
-from trainers.schedules import exploration_eps
+from trainers.schedules import exploration_eps, learning_rate
 from trainers.seeding import capture_rng, eval_seed, restore_rng, seed_everything, train_seed
 
 logger = logging.getLogger(__name__)
@@ -322,6 +323,7 @@ class INETTrainer:
                 # 3-4. sample and update
                 if self.global_step >= dqn.learning_starts and self.global_step % dqn.train_freq == 0:
                     with self.timers.time("update"):
+                        set_learning_rate(self.optimizer, learning_rate(dqn, self.total_steps, self.global_step))
                         for _ in range(dqn.gradient_steps):
                             last = self.td_update()
                             self.updates += 1

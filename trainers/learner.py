@@ -117,3 +117,9 @@ def sync_target(model: torch.nn.Module, target: torch.nn.Module, tau: float) -> 
     """Polyak update ``target <- tau * model + (1 - tau) * target`` (hard copy at tau 1)."""
     for p, tp in zip(model.parameters(), target.parameters(), strict=True):
         tp.mul_(1.0 - tau).add_(p, alpha=tau)
+
+
+def set_learning_rate(optimizer: torch.optim.Optimizer, lr: float) -> None:
+    """Set the step size of every parameter group (a scheduled rate, ``trainers.schedules.learning_rate``)."""
+    for group in optimizer.param_groups:
+        group["lr"] = lr

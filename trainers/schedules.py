@@ -31,6 +31,29 @@ def exploration_eps(config: DQNConfig, total_steps: int, step: int) -> float:
     return linear_schedule(config.exploration_initial_eps, config.exploration_final_eps, duration, step)
 
 
+LR_SCHEDULE_FIELDS = frozenset({"final_learning_rate", "lr_decay_start"})
+"""The DQNConfig fields of the learning-rate schedule."""
+
+
+def learning_rate(config: DQNConfig, total_steps: int, step: int) -> float:
+    """Adam's step size at ``step``: ``learning_rate``, then with ``final_learning_rate`` set,
+    a linear decay from ``lr_decay_start`` to the value at ``total_steps`` (the run's --steps).
+    """
+    if config.final_learning_rate <= 0 or step <= config.lr_decay_start:
+        return config.learning_rate
+    return linear_schedule(config.learning_rate, config.final_learning_rate,
+                           total_steps - config.lr_decay_start, step - config.lr_decay_start)
+
+
+def lr_schedule_unused_before(config: DQNConfig, step: int) -> bool:
+    """Whether the learning-rate schedule leaves every step up to ``step`` at ``learning_rate``.
+
+    Two runs whose schedules both do are the same run up to there, so a resume at ``step``
+    may change the schedule (``trainers.dqn.Trainer``).
+    """
+    return config.final_learning_rate <= 0 or config.lr_decay_start >= step
+
+
 def warm_start_p(config: CurriculumConfig, step: int) -> float:
     """Warm-start probability p: ``initial_p`` decaying linearly to 0 over ``decay_steps``.
 

@@ -109,6 +109,24 @@ def test_resuming_to_more_steps_keeps_the_exploration_schedule(tmp_path):
     assert load_checkpoint(tmp_path / "checkpoint.pt").extra["schedule_steps"] == 120
 
 
+def test_resume_may_add_a_learning_rate_decay_that_has_not_begun(tmp_path):
+    dqn = dataclasses.replace(DQN, eval_interval=0)
+    trainer(tmp_path, 120, dqn=dqn).run()
+    decayed = dataclasses.replace(dqn, final_learning_rate=1e-4, lr_decay_start=120)
+    resumed = trainer(tmp_path, 200, dqn=decayed, resume=True)
+    resumed.run()
+    rates = {m["global_step"]: m["train/learning_rate"] for m in read_metrics(tmp_path / "metrics.jsonl")
+             if "train/learning_rate" in m}
+    assert rates[100] == rates[120] == dqn.learning_rate
+    assert rates[120] > rates[160] > rates[200] == pytest.approx(1e-4, rel=0.02)
+    assert load_checkpoint(tmp_path / "checkpoint.pt").configs["dqn"]["final_learning_rate"] == 1e-4
+    # a decay that would have acted before the checkpoint's step is another run: refused
+    with pytest.raises(CheckpointError, match="final_learning_rate"):
+        trainer(tmp_path, 300, dqn=dataclasses.replace(decayed, final_learning_rate=1e-5), resume=True)
+    with pytest.raises(CheckpointError, match="lr_decay_start"):
+        trainer(tmp_path, 300, dqn=dataclasses.replace(decayed, lr_decay_start=150), resume=True)
+
+
 def test_best_checkpoint_holds_the_best_evaluation_and_survives_resume(tmp_path):
     trainer(tmp_path, 260).run()
     evals = [(m["eval/success_rate"], m["eval/mean_reward"], m["global_step"])

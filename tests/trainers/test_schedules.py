@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 
 from trainers.config import CurriculumConfig, DQNConfig
-from trainers.schedules import curriculum_options, exploration_eps, goal_subset_size, warm_start_p
+from trainers.schedules import (
+    curriculum_options,
+    exploration_eps,
+    goal_subset_size,
+    learning_rate,
+    lr_schedule_unused_before,
+    warm_start_p,
+)
 from trainers.seeding import EVAL_SEED_BASE, eval_seed, train_seed
 
 
@@ -51,6 +58,16 @@ def test_epsilon_follows_exploration_fraction():
     assert exploration_eps(cfg, 1000, 0) == 1.0
     assert exploration_eps(cfg, 1000, 250) == pytest.approx(0.55)
     assert exploration_eps(cfg, 1000, 500) == pytest.approx(0.1) == exploration_eps(cfg, 1000, 999)
+
+
+def test_learning_rate_is_constant_then_decays_linearly_to_the_last_step():
+    constant = DQNConfig(learning_rate=1e-3)
+    assert learning_rate(constant, 1000, 999) == 1e-3 and lr_schedule_unused_before(constant, 10**9)
+    cfg = DQNConfig(learning_rate=1e-3, final_learning_rate=1e-4, lr_decay_start=600)
+    assert learning_rate(cfg, 1000, 600) == 1e-3
+    assert learning_rate(cfg, 1000, 800) == pytest.approx(5.5e-4)
+    assert learning_rate(cfg, 1000, 1000) == pytest.approx(1e-4)
+    assert lr_schedule_unused_before(cfg, 600) and not lr_schedule_unused_before(cfg, 601)
 
 
 def test_training_and_evaluation_seeds_are_disjoint():
