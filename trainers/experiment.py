@@ -39,8 +39,8 @@ def train_run(argv: list[str], out: str | Path) -> None:
 
 
 def evaluate_greedy(env_id: str, checkpoint: str | Path, episodes: int, seed: int, avoid_loops: bool = False,
-                        **env_kwargs: Any) -> dict[str, Any]:
-    """Greedy success of a checkpoint on ``episodes`` seeds from ``seed`` (``qweb eval``'s JSON, no per-episode list).
+                    per_episode: bool = False, **env_kwargs: Any) -> dict[str, Any]:
+    """Greedy success of a checkpoint on ``episodes`` seeds from ``seed`` (``qweb eval``'s JSON).
 
     Args:
         env_id: a registered gymnasium id (``browser_env.env_id(task)``).
@@ -48,6 +48,7 @@ def evaluate_greedy(env_id: str, checkpoint: str | Path, episodes: int, seed: in
         episodes: how many episodes.
         seed: the first episode's seed (then seed + 1, ...).
         avoid_loops: never repeat an action in a page state (``qweb eval --avoid-loops``).
+        per_episode: keep the per-episode rows (dropped by default).
         **env_kwargs: more ``gymnasium.make`` arguments (the meta env's ``inet``).
     """
     import gymnasium
@@ -61,7 +62,7 @@ def evaluate_greedy(env_id: str, checkpoint: str | Path, episodes: int, seed: in
         result = run_episodes(env, make_checkpoint_policy(checkpoint, avoid_loops=avoid_loops), episodes, seed)
     finally:
         env.close()
-    return {k: v for k, v in result.items() if k != "per_episode"}
+    return result if per_episode else {k: v for k, v in result.items() if k != "per_episode"}
 
 
 def best_checkpoint(out: str | Path) -> tuple[Path, int] | None:

@@ -71,7 +71,9 @@ def run_episodes(
 
     Returns:
         ``{task, policy, episodes, success_rate, mean_reward, mean_steps, per_episode}``
-        where ``per_episode`` rows are ``{seed, fields, success, reward, steps}``.
+        where ``per_episode`` rows are ``{seed, fields, success, reward, steps, truncated,
+        potential_max}``: ``truncated`` when the step limit ended it, ``potential_max`` the
+        largest share of goal items that held at once (``info["potential"]``, 0 when absent).
     """
     rows = []
     for i in range(episodes):
@@ -81,12 +83,15 @@ def run_episodes(
         obs, info = env.reset(seed=ep_seed)
         fields = {f["key"]: f["value"] for f in obs["fields"]}
         total, steps, done = 0.0, 0, False
+        truncated, reached = False, float(info.get("potential", 0.0))
         while not done:
             obs, reward, terminated, truncated, info = env.step(policy.act(env, obs, info))
             total += reward
             steps += 1
             done = terminated or truncated
-        row = {"seed": ep_seed, "fields": fields, "success": bool(info["success"]), "reward": round(total, 6), "steps": steps}
+            reached = max(reached, float(info.get("potential", 0.0)))
+        row = {"seed": ep_seed, "fields": fields, "success": bool(info["success"]), "reward": round(total, 6),
+               "steps": steps, "truncated": bool(truncated and not terminated), "potential_max": round(reached, 6)}
         rows.append(row)
         if on_episode is not None:
             on_episode(row)

@@ -32,13 +32,15 @@ def test_eval_json_is_reproducible_and_complete():
     assert a["per_episode"] == b["per_episode"]
     assert [row["seed"] for row in a["per_episode"]] == [7, 8, 9, 10, 11]
     assert set(a) >= {"task", "policy", "episodes", "success_rate", "mean_reward", "mean_steps", "per_episode"}
-    assert set(a["per_episode"][0]) == {"seed", "fields", "success", "reward", "steps"}
+    assert set(a["per_episode"][0]) == {"seed", "fields", "success", "reward", "steps", "truncated", "potential_max"}
     assert set(a["per_episode"][0]["fields"]) == {"username", "password"}
 
 
 def test_eval_oracle_succeeds():
     r = qweb("eval", "--task", "enter-text", "--policy", "oracle", "--episodes", "3", "--json")
-    assert json.loads(r.stdout)["success_rate"] == 1.0
+    result = json.loads(r.stdout)
+    assert result["success_rate"] == 1.0
+    assert all(row["potential_max"] == 1.0 and not row["truncated"] for row in result["per_episode"])
 
 
 def test_show_writes_a_screenshot(tmp_path):

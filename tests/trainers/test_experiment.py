@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
+from pathlib import Path
+
 import pytest
 
 from browser_env import env_id
@@ -27,6 +32,21 @@ def test_train_continue_evaluate_and_read(tmp_path):
     assert reached is not None and reached["step"] == 30  # the first piece's final evaluation
     ev = evaluate_greedy(env_id("click-test"), out / "checkpoint.pt", 4, 10_000_000)
     assert ev["episodes"] == 4 and 0.0 <= ev["success_rate"] <= 1.0 and "per_episode" not in ev
+    # benchmarks/failures.py sorts the failed episodes of the same evaluation by how they failed
+    script = Path(__file__).resolve().parents[2] / "benchmarks" / "failures.py"
+    done = subprocess.run([sys.executable, str(script), "--policy", str(out / "checkpoint.pt"), "--task", "click-test",
+                           "--name", "small", "--episodes", "4", "--out", str(tmp_path / "fail")],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    report = json.loads((tmp_path / "fail" / "small.json").read_text())["analysis"]
+    assert report["success_rate"] == ev["success_rate"] and report["failures"] == round(4 * (1 - ev["success_rate"]))
+    assert sum(report["by_kind"].values()) == report["failures"] == len(report["failed"])
+    for row in report["failed"]:
+        assert row["truncated"] == row["kind"].startswith(("every", "ran out"))
+    assert "| how it failed |" in (tmp_path / "fail" / "small.md").read_text()
+    bad = subprocess.run([sys.executable, str(script), "--policy", str(tmp_path / "none.pt"), "--task", "click-test",
+                          "--name", "x"], capture_output=True, text=True, timeout=60)
+    assert bad.returncode != 0 and "no such file" in bad.stderr
 
 
 def test_a_failing_run_raises(tmp_path):
