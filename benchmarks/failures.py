@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import time
 from collections import Counter
 from pathlib import Path
@@ -35,6 +36,18 @@ TEST_SEED = 10_000_000  # the benchmarks' held-out test block (benchmarks/bookfl
 KINDS = ("every goal item held, never submitted", "ran out of steps, goal items missing", "ended early, goal not held")
 
 
+def value_shape(value: str) -> str:
+    """A coarse form of an instruction value: "code" (AUH), "label" (Abu Dhabi, ... (AUH)), "number" or "words"."""
+    value = str(value).strip()
+    if re.fullmatch(r"[A-Z0-9]{2,4}", value):
+        return "code"
+    if "(" in value:
+        return "label"
+    if re.fullmatch(r"[\d\s/.:,-]+", value):
+        return "number"
+    return "words"
+
+
 def failure_kind(row: dict[str, Any]) -> str:
     """How a failed ``run_episodes`` row failed (one of ``KINDS``)."""
     if not row["truncated"]:
@@ -46,9 +59,17 @@ def analyse(result: dict[str, Any]) -> dict[str, Any]:
     """Failures of an evaluation with per-episode rows, by kind."""
     failed = [dict(row, kind=failure_kind(row)) for row in result["per_episode"] if not row["success"]]
     counts = Counter(row["kind"] for row in failed)
+    shapes: dict[str, list[int]] = {}
+    for row in result["per_episode"]:
+        key = ", ".join(f"{k}: {value_shape(v)}" for k, v in row["fields"].items())
+        won = shapes.setdefault(key, [0, 0])
+        won[0] += bool(row["success"])
+        won[1] += 1
     return {
         "episodes": result["episodes"], "success_rate": result["success_rate"],
-        "failures": len(failed), "by_kind": {k: counts.get(k, 0) for k in KINDS}, "failed": failed,
+        "failures": len(failed), "by_kind": {k: counts.get(k, 0) for k in KINDS},
+        "by_value_shape": {k: {"episodes": n, "successes": w} for k, (w, n) in sorted(shapes.items())},
+        "failed": failed,
     }
 
 
@@ -62,6 +83,11 @@ def markdown(report: dict[str, Any]) -> str:
         f"(seeds {report['seed']}..{report['seed'] + a['episodes'] - 1}); {a['failures']} failed.", "",
         "| how it failed | episodes |", "|---|---|",
         *(f"| {k} | {n} |" for k, n in a["by_kind"].items()), "",
+        "Success by the form of the instruction's values (code: AUH; label: a menu label with its code in "
+        "brackets; words: a name such as a city):", "",
+        "| values | episodes | success % |", "|---|---|---|",
+        *(f"| {k} | {v['episodes']} | {100 * v['successes'] / v['episodes']:.1f} |"
+          for k, v in a["by_value_shape"].items()), "",
         "| seed | fields | steps | most goal items held at once | how it failed |", "|---|---|---|---|---|",
         *(f"| {r['seed']} | {', '.join(f'{k}={v}' for k, v in r['fields'].items())} | {r['steps']} | "
           f"{100 * r['potential_max']:.0f}% | {r['kind']} |" for r in a["failed"]), "",

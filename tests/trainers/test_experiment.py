@@ -41,6 +41,8 @@ def test_train_continue_evaluate_and_read(tmp_path):
     report = json.loads((tmp_path / "fail" / "small.json").read_text())["analysis"]
     assert report["success_rate"] == ev["success_rate"] and report["failures"] == round(4 * (1 - ev["success_rate"]))
     assert sum(report["by_kind"].values()) == report["failures"] == len(report["failed"])
+    shapes = report["by_value_shape"]  # click-test: one field, a button label in words
+    assert sum(v["episodes"] for v in shapes.values()) == 4 and all(k.startswith("target: ") for k in shapes)
     for row in report["failed"]:
         assert row["truncated"] == row["kind"].startswith(("every", "ran out"))
     assert "| how it failed |" in (tmp_path / "fail" / "small.md").read_text()
