@@ -74,13 +74,7 @@ from trainers.metrics import EpisodeWindow, MetricsWriter, Timers
 from trainers.plot import plot_learning_curve
 from trainers.replay import ReplayBuffer, ReplayFormatError
 from trainers.rollout import run_episodes
-from trainers.schedules import (
-    LR_SCHEDULE_FIELDS,
-    curriculum_options,
-    exploration_eps,
-    learning_rate,
-    lr_schedule_unused_before,
-)
+from trainers.schedules import curriculum_options, exploration_eps, learning_rate, resume_may_change
 from trainers.seeding import EVAL_SEED_BASE, capture_rng, restore_rng, seed_everything, train_seed
 
 logger = logging.getLogger(__name__)
@@ -221,13 +215,7 @@ class Trainer:
             "reward": dataclasses.asdict(type(self.reward)()),
             "curriculum": dataclasses.asdict(type(self.curriculum)()),
         }
-        step = int(ckpt.counters["global_step"])
-        saved = DQNConfig(**{k: v for k, v in {**defaults["dqn"], **ckpt.configs.get("dqn", {})}.items()
-                             if k in defaults["dqn"]})
-        # A learning-rate schedule that has not begun by the checkpoint's step in either config
-        # changed nothing yet: continuing with the new one is the run those flags give from scratch.
-        free = {"dqn": LR_SCHEDULE_FIELDS} if (lr_schedule_unused_before(saved, step)
-                                                and lr_schedule_unused_before(self.dqn, step)) else None
+        free = resume_may_change(ckpt.configs.get("dqn", {}), self.dqn, int(ckpt.counters["global_step"]))
         check_compatible(ckpt, task=self.task, configs=self.configs(), defaults=defaults, ignore=free)
         try:
             self.rb.load(self.out / REPLAY_NAME, obs_cls=EncodedObs)

@@ -33,12 +33,12 @@ from agent.inet import INET, INETConfig, encode_instruction_state, inet_actions,
 from trainers.checkpoint import Checkpoint, CheckpointError, check_compatible, load_checkpoint, save_checkpoint
 from trainers.config import DQNConfig, config_from_dict
 from trainers.dqn import sync_target
-from trainers.learner import set_learning_rate
 from trainers.instruction_env import InstructionEnv, InstructionSample, collect_pool, load_pool, save_pool
+from trainers.learner import set_learning_rate
 from trainers.metrics import EpisodeWindow, MetricsWriter, Timers
 from trainers.plot import plot_learning_curve
 from trainers.replay import ReplayBuffer, ReplayFormatError
-from trainers.schedules import exploration_eps, learning_rate
+from trainers.schedules import exploration_eps, learning_rate, resume_may_change
 from trainers.seeding import capture_rng, eval_seed, restore_rng, seed_everything, train_seed
 
 logger = logging.getLogger(__name__)
@@ -249,7 +249,8 @@ class INETTrainer:
         ckpt = load_checkpoint(self.out / CHECKPOINT_NAME)
         if ckpt.extra.get("kind") != KIND:
             raise CheckpointError(f"{self.out}: the checkpoint there is not an INET run")
-        check_compatible(ckpt, task=self.task, configs=self.configs())
+        free = resume_may_change(ckpt.configs.get("dqn", {}), self.dqn, int(ckpt.counters["global_step"]))
+        check_compatible(ckpt, task=self.task, configs=self.configs(), ignore=free)
         try:
             from agent import EncodedObs
 

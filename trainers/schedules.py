@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from trainers.config import CurriculumConfig, DQNConfig
@@ -36,8 +38,10 @@ LR_SCHEDULE_FIELDS = frozenset({"final_learning_rate", "lr_decay_start"})
 
 
 def learning_rate(config: DQNConfig, total_steps: int, step: int) -> float:
-    """Adam's step size at ``step``: ``learning_rate``, then with ``final_learning_rate`` set,
-    a linear decay from ``lr_decay_start`` to the value at ``total_steps`` (the run's --steps).
+    """Adam's step size at ``step``.
+
+    ``learning_rate``; with ``final_learning_rate`` set, a linear decay from ``lr_decay_start``
+    to that value at ``total_steps`` (the run's --steps).
     """
     if config.final_learning_rate <= 0 or step <= config.lr_decay_start:
         return config.learning_rate
@@ -52,6 +56,25 @@ def lr_schedule_unused_before(config: DQNConfig, step: int) -> bool:
     may change the schedule (``trainers.dqn.Trainer``).
     """
     return config.final_learning_rate <= 0 or config.lr_decay_start >= step
+
+
+def resume_may_change(saved: dict, config: DQNConfig, step: int) -> dict[str, frozenset[str]] | None:
+    """The DQN fields a resume at ``step`` may change: ``check_compatible``'s ``ignore``.
+
+    Args:
+        saved: the checkpoint's DQN config as a dict (fields it lacks take their defaults).
+        config: the DQN config the resumed run asks for.
+        step: the checkpoint's env step.
+
+    Returns:
+        ``{"dqn": LR_SCHEDULE_FIELDS}`` when neither config's learning-rate schedule has acted
+        by ``step`` (the resumed run is then the one the new flags give from scratch), else None.
+    """
+    known = {f.name for f in dataclasses.fields(DQNConfig)}
+    old = DQNConfig(**{k: v for k, v in saved.items() if k in known})
+    if lr_schedule_unused_before(old, step) and lr_schedule_unused_before(config, step):
+        return {"dqn": LR_SCHEDULE_FIELDS}
+    return None
 
 
 def warm_start_p(config: CurriculumConfig, step: int) -> float:
