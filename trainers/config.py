@@ -28,9 +28,12 @@ class DQNConfig:
     learning_rate: float = 1e-3
     """Adam step size."""
     final_learning_rate: float = 0.0
-    """Step size reached at the run's last step by a linear decay from lr_decay_start (0 = constant learning_rate)."""
+    """Step size a linear decay from lr_decay_start reaches (0 = constant learning_rate)."""
     lr_decay_start: int = 0
-    """Env step where the decay to final_learning_rate begins (a resume before it may change both)."""
+    """Env step where the decay to final_learning_rate begins."""
+    lr_decay_steps: int = 0
+    """Steps the decay lasts before the step size holds (0: until the run's --steps). A resume may change
+    the three schedule fields when the new schedule gives every step so far the same step size."""
     buffer_size: int = 25_000
     """Replay buffer capacity in transitions (the paper's 25000)."""
     learning_starts: int = 200

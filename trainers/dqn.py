@@ -182,7 +182,7 @@ class Trainer:
                 "replay_len": len(self.rb),
                 "elapsed_seconds": self.elapsed(),
                 "timers": dict(self.timers.seconds),
-                "schedule_steps": self.schedule_steps,
+                "schedule_steps": self.schedule_steps, "total_steps": self.total_steps,
                 **extra,
             },
         )
@@ -215,7 +215,10 @@ class Trainer:
             "reward": dataclasses.asdict(type(self.reward)()),
             "curriculum": dataclasses.asdict(type(self.curriculum)()),
         }
-        free = resume_may_change(ckpt.configs.get("dqn", {}), self.dqn, int(ckpt.counters["global_step"]))
+        step = int(ckpt.counters["global_step"])
+        # the --steps of the piece that wrote it (older checkpoints: it ran to its end)
+        free = resume_may_change(ckpt.configs.get("dqn", {}), int(ckpt.extra.get("total_steps", step)),
+                                 self.dqn, self.total_steps, step)
         check_compatible(ckpt, task=self.task, configs=self.configs(), defaults=defaults, ignore=free)
         try:
             self.rb.load(self.out / REPLAY_NAME, obs_cls=EncodedObs)

@@ -240,7 +240,7 @@ class INETTrainer:
             counters={"global_step": self.global_step, "episodes": self.global_step, "updates": self.updates},
             rng=capture_rng(self.gen, self.np_rng),
             extra={"kind": KIND, "keys": self.keys, "replay_pos": self.rb.pos, "replay_len": len(self.rb),
-                   "schedule_steps": self.schedule_steps,
+                   "schedule_steps": self.schedule_steps, "total_steps": self.total_steps,
                    "elapsed_seconds": self.elapsed(), "timers": dict(self.timers.seconds), "eval": self.last_eval},
         ))
         plot_learning_curve(self.out / "metrics.jsonl", self.out / "learning_curve.png", f"INET on {self.task}")
@@ -249,7 +249,10 @@ class INETTrainer:
         ckpt = load_checkpoint(self.out / CHECKPOINT_NAME)
         if ckpt.extra.get("kind") != KIND:
             raise CheckpointError(f"{self.out}: the checkpoint there is not an INET run")
-        free = resume_may_change(ckpt.configs.get("dqn", {}), self.dqn, int(ckpt.counters["global_step"]))
+        step = int(ckpt.counters["global_step"])
+        # the --steps of the piece that wrote it (older checkpoints: it ran to its end)
+        free = resume_may_change(ckpt.configs.get("dqn", {}), int(ckpt.extra.get("total_steps", step)),
+                                 self.dqn, self.total_steps, step)
         check_compatible(ckpt, task=self.task, configs=self.configs(), ignore=free)
         try:
             from agent import EncodedObs

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
+from trainers.checkpoint import CheckpointError
 from trainers.config import CurriculumConfig, DQNConfig
 
 
@@ -33,47 +35,67 @@ def exploration_eps(config: DQNConfig, total_steps: int, step: int) -> float:
     return linear_schedule(config.exploration_initial_eps, config.exploration_final_eps, duration, step)
 
 
-LR_SCHEDULE_FIELDS = frozenset({"final_learning_rate", "lr_decay_start"})
+LR_SCHEDULE_FIELDS = frozenset({"final_learning_rate", "lr_decay_start", "lr_decay_steps"})
 """The DQNConfig fields of the learning-rate schedule."""
 
 
 def learning_rate(config: DQNConfig, total_steps: int, step: int) -> float:
     """Adam's step size at ``step``.
 
-    ``learning_rate``; with ``final_learning_rate`` set, a linear decay from ``lr_decay_start``
-    to that value at ``total_steps`` (the run's --steps).
+    ``learning_rate``; with ``final_learning_rate`` set, a linear decay to it that starts at
+    ``lr_decay_start`` and lasts ``lr_decay_steps`` (0: until ``total_steps``, the run's
+    --steps), then holds.
     """
     if config.final_learning_rate <= 0 or step <= config.lr_decay_start:
         return config.learning_rate
-    return linear_schedule(config.learning_rate, config.final_learning_rate,
-                           total_steps - config.lr_decay_start, step - config.lr_decay_start)
+    duration = config.lr_decay_steps or total_steps - config.lr_decay_start
+    return linear_schedule(config.learning_rate, config.final_learning_rate, duration, step - config.lr_decay_start)
 
 
-def lr_schedule_unused_before(config: DQNConfig, step: int) -> bool:
-    """Whether the learning-rate schedule leaves every step up to ``step`` at ``learning_rate``.
+def same_learning_rates(a: DQNConfig, a_total: int, b: DQNConfig, b_total: int, step: int) -> bool:
+    """Whether two schedules give every step from 0 to ``step`` the same step size.
 
-    Two runs whose schedules both do are the same run up to there, so a resume at ``step``
-    may change the schedule (``trainers.dqn.Trainer``).
+    Both are piecewise linear with corners where a decay starts and ends, so agreeing at
+    those corners and at both ends is agreeing everywhere in between.
     """
-    return config.final_learning_rate <= 0 or config.lr_decay_start >= step
+    corners = {0, step}
+    for c, total in ((a, a_total), (b, b_total)):
+        if c.final_learning_rate > 0:
+            corners |= {c.lr_decay_start, c.lr_decay_start + (c.lr_decay_steps or total - c.lr_decay_start)}
+    return all(math.isclose(learning_rate(a, a_total, t), learning_rate(b, b_total, t), rel_tol=1e-9, abs_tol=1e-15)
+               for t in corners if 0 <= t <= step)
 
 
-def resume_may_change(saved: dict, config: DQNConfig, step: int) -> dict[str, frozenset[str]] | None:
+def resume_may_change(saved: dict, saved_total: int, config: DQNConfig, total: int,
+                      step: int) -> dict[str, frozenset[str]] | None:
     """The DQN fields a resume at ``step`` may change: ``check_compatible``'s ``ignore``.
 
     Args:
         saved: the checkpoint's DQN config as a dict (fields it lacks take their defaults).
+        saved_total: the --steps of the run piece that wrote the checkpoint.
         config: the DQN config the resumed run asks for.
+        total: the resumed run's --steps.
         step: the checkpoint's env step.
 
     Returns:
-        ``{"dqn": LR_SCHEDULE_FIELDS}`` when neither config's learning-rate schedule has acted
-        by ``step`` (the resumed run is then the one the new flags give from scratch), else None.
+        ``{"dqn": LR_SCHEDULE_FIELDS}`` when both learning-rate schedules gave every step so far
+        the same step size (the resumed run is then the one the new flags give from scratch),
+        else None (``check_compatible`` then names the fields that differ).
+
+    Raises:
+        CheckpointError: the flags are the same, but a decay that lasts until --steps would be
+            stretched to a new --steps, changing the step sizes of steps already taken.
     """
     known = {f.name for f in dataclasses.fields(DQNConfig)}
     old = DQNConfig(**{k: v for k, v in saved.items() if k in known})
-    if lr_schedule_unused_before(old, step) and lr_schedule_unused_before(config, step):
+    if same_learning_rates(old, saved_total, config, total, step):
         return {"dqn": LR_SCHEDULE_FIELDS}
+    if old.final_learning_rate > 0 and all(getattr(old, f) == getattr(config, f)
+                                           for f in (*LR_SCHEDULE_FIELDS, "learning_rate")):
+        raise CheckpointError(
+            f"the step size decays until --steps (lr_decay_steps 0), so continuing from step {step} to "
+            f"{total} instead of {saved_total} would change the rates of steps already taken; pass "
+            f"--lr-decay-steps {saved_total - old.lr_decay_start} to hold the final rate after the decay")
     return None
 
 

@@ -109,7 +109,7 @@ def test_resuming_to_more_steps_keeps_the_exploration_schedule(tmp_path):
     assert load_checkpoint(tmp_path / "checkpoint.pt").extra["schedule_steps"] == 120
 
 
-def test_resume_may_add_a_learning_rate_decay_that_has_not_begun(tmp_path):
+def test_resume_may_change_a_learning_rate_decay_only_where_it_keeps_the_past(tmp_path):
     dqn = dataclasses.replace(DQN, eval_interval=0)
     trainer(tmp_path, 120, dqn=dqn).run()
     decayed = dataclasses.replace(dqn, final_learning_rate=1e-4, lr_decay_start=120)
@@ -125,6 +125,14 @@ def test_resume_may_add_a_learning_rate_decay_that_has_not_begun(tmp_path):
         trainer(tmp_path, 300, dqn=dataclasses.replace(decayed, final_learning_rate=1e-5), resume=True)
     with pytest.raises(CheckpointError, match="lr_decay_start"):
         trainer(tmp_path, 300, dqn=dataclasses.replace(decayed, lr_decay_start=150), resume=True)
+    # the same flags to more steps would stretch the decay that ran until --steps 200
+    with pytest.raises(CheckpointError, match="--lr-decay-steps 80"):
+        trainer(tmp_path, 300, dqn=decayed, resume=True)
+    # the same decay given a length holds its final rate from there on
+    trainer(tmp_path, 260, dqn=dataclasses.replace(decayed, lr_decay_steps=80), resume=True).run()
+    late = [m["train/learning_rate"] for m in read_metrics(tmp_path / "metrics.jsonl")
+            if m["global_step"] > 200 and "train/learning_rate" in m]
+    assert late and all(r == pytest.approx(1e-4) for r in late)
 
 
 def test_best_checkpoint_holds_the_best_evaluation_and_survives_resume(tmp_path):

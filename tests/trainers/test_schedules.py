@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
+from trainers.checkpoint import CheckpointError
 from trainers.config import CurriculumConfig, DQNConfig
 from trainers.schedules import (
     curriculum_options,
     exploration_eps,
     goal_subset_size,
     learning_rate,
-    lr_schedule_unused_before,
+    resume_may_change,
+    same_learning_rates,
     warm_start_p,
 )
 from trainers.seeding import EVAL_SEED_BASE, eval_seed, train_seed
@@ -60,14 +64,33 @@ def test_epsilon_follows_exploration_fraction():
     assert exploration_eps(cfg, 1000, 500) == pytest.approx(0.1) == exploration_eps(cfg, 1000, 999)
 
 
-def test_learning_rate_is_constant_then_decays_linearly_to_the_last_step():
+def test_learning_rate_is_constant_then_decays_linearly_then_holds():
     constant = DQNConfig(learning_rate=1e-3)
-    assert learning_rate(constant, 1000, 999) == 1e-3 and lr_schedule_unused_before(constant, 10**9)
-    cfg = DQNConfig(learning_rate=1e-3, final_learning_rate=1e-4, lr_decay_start=600)
-    assert learning_rate(cfg, 1000, 600) == 1e-3
-    assert learning_rate(cfg, 1000, 800) == pytest.approx(5.5e-4)
-    assert learning_rate(cfg, 1000, 1000) == pytest.approx(1e-4)
-    assert lr_schedule_unused_before(cfg, 600) and not lr_schedule_unused_before(cfg, 601)
+    assert learning_rate(constant, 1000, 999) == 1e-3
+    to_end = DQNConfig(learning_rate=1e-3, final_learning_rate=1e-4, lr_decay_start=600)
+    assert learning_rate(to_end, 1000, 600) == 1e-3
+    assert learning_rate(to_end, 1000, 800) == pytest.approx(5.5e-4)
+    assert learning_rate(to_end, 1000, 1000) == pytest.approx(1e-4)
+    held = dataclasses.replace(to_end, lr_decay_steps=400)
+    assert learning_rate(held, 5000, 800) == pytest.approx(5.5e-4) and learning_rate(held, 5000, 3000) == pytest.approx(1e-4)
+
+
+def test_schedules_agree_up_to_a_step_exactly_when_their_rates_do():
+    to_end = DQNConfig(final_learning_rate=1e-4, lr_decay_start=600)
+    held = dataclasses.replace(to_end, lr_decay_steps=400)
+    assert same_learning_rates(to_end, 1000, held, 3000, 1000)  # the same decay, then held
+    assert not same_learning_rates(to_end, 1000, to_end, 3000, 1000)  # stretched to a new --steps
+    assert same_learning_rates(DQNConfig(), 1000, to_end, 1000, 600)  # not begun by step 600
+    assert not same_learning_rates(DQNConfig(), 1000, to_end, 1000, 601)
+
+
+def test_resume_may_change_only_a_schedule_with_the_same_past():
+    to_end = DQNConfig(final_learning_rate=1e-4, lr_decay_start=600)
+    saved = dataclasses.asdict(to_end)
+    assert resume_may_change(saved, 1000, dataclasses.replace(to_end, lr_decay_steps=400), 3000, 1000)
+    assert resume_may_change(saved, 1000, dataclasses.replace(to_end, lr_decay_start=700), 3000, 1000) is None
+    with pytest.raises(CheckpointError, match="--lr-decay-steps 400"):
+        resume_may_change(saved, 1000, to_end, 3000, 1000)
 
 
 def test_training_and_evaluation_seeds_are_disjoint():
