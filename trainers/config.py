@@ -32,8 +32,7 @@ class DQNConfig:
     lr_decay_start: int = 0
     """Env step where the decay to final_learning_rate begins."""
     lr_decay_steps: int = 0
-    """Steps the decay lasts before the step size holds (0: until the run's --steps). A resume may change
-    the three schedule fields when the new schedule gives every step so far the same step size."""
+    """Steps the decay lasts before the step size holds (0: until the run's --steps; a resume keeps past rates)."""
     buffer_size: int = 25_000
     """Replay buffer capacity in transitions (the paper's 25000)."""
     learning_starts: int = 200
