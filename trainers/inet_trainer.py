@@ -38,7 +38,7 @@ from trainers.learner import set_learning_rate
 from trainers.metrics import EpisodeWindow, MetricsWriter, Timers
 from trainers.plot import plot_learning_curve
 from trainers.replay import ReplayBuffer, ReplayFormatError
-from trainers.schedules import exploration_eps, learning_rate, resume_may_change
+from trainers.schedules import exploration_eps, learning_rate, lr_resume_ignores
 from trainers.seeding import capture_rng, eval_seed, restore_rng, seed_everything, train_seed
 
 logger = logging.getLogger(__name__)
@@ -249,10 +249,7 @@ class INETTrainer:
         ckpt = load_checkpoint(self.out / CHECKPOINT_NAME)
         if ckpt.extra.get("kind") != KIND:
             raise CheckpointError(f"{self.out}: the checkpoint there is not an INET run")
-        step = int(ckpt.counters["global_step"])
-        # the --steps of the piece that wrote it (older checkpoints: it ran to its end)
-        free = resume_may_change(ckpt.configs.get("dqn", {}), int(ckpt.extra.get("total_steps", step)),
-                                 self.dqn, self.total_steps, step)
+        free = lr_resume_ignores(ckpt, self.dqn, self.total_steps)
         check_compatible(ckpt, task=self.task, configs=self.configs(), ignore=free)
         try:
             from agent import EncodedObs

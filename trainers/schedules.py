@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from trainers.checkpoint import CheckpointError
+from trainers.checkpoint import Checkpoint, CheckpointError
 from trainers.config import CurriculumConfig, DQNConfig
 
 
@@ -97,6 +97,16 @@ def resume_may_change(saved: dict, saved_total: int, config: DQNConfig, total: i
             f"{total} instead of {saved_total} would change the rates of steps already taken; pass "
             f"--lr-decay-steps {saved_total - old.lr_decay_start} to hold the final rate after the decay")
     return None
+
+
+def lr_resume_ignores(ckpt: Checkpoint, config: DQNConfig, total: int) -> dict[str, frozenset[str]] | None:
+    """``resume_may_change`` for a checkpoint.
+
+    Reads its step and the --steps of the piece that wrote it (one saved without them ran to its end).
+    """
+    step = int(ckpt.counters["global_step"])
+    return resume_may_change(ckpt.configs.get("dqn", {}), int(ckpt.extra.get("total_steps", step)), config, total,
+                             step)
 
 
 def warm_start_p(config: CurriculumConfig, step: int) -> float:
