@@ -111,6 +111,10 @@ class CurriculumConfig:
     """Env steps over which p decays to 0 (warm-start) or K grows to all goal items (goal-sim)."""
     subgoal_instruction: Literal["subset", "full"] = "subset"
     """Goal-sim: the agent sees the sub-goal's instruction fields only (subset) or all (full)."""
+    mix_share: float = 0.0
+    """Share of episodes from mix_start on that keep the curriculum at a level drawn uniformly."""
+    mix_start: int = 0
+    """Env step from which mix_share applies; 0: where the ramp ends (decay_steps)."""
 
 
 # Each config class has its own option prefix so that names never collide

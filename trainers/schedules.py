@@ -135,10 +135,61 @@ def goal_subset_size(config: CurriculumConfig, step: int, n_goal: int) -> int:
     return int(min(n_goal, max(1, round(k))))
 
 
+MIX_FIELDS = frozenset({"mix_share", "mix_start"})
+"""The CurriculumConfig fields of the mixture that keeps curriculum episodes after the ramp."""
+
+
+def mix_begins(config: CurriculumConfig) -> float:
+    """The env step from which a share of episodes keeps the curriculum (infinity: never)."""
+    if config.kind == "none" or config.mix_share <= 0:
+        return math.inf
+    return config.mix_start or config.decay_steps
+
+
+def curriculum_resume_ignores(saved: dict, config: CurriculumConfig, step: int) -> dict[str, frozenset[str]] | None:
+    """The curriculum fields a resume at ``step`` may change: ``check_compatible``'s ``ignore``.
+
+    The mixture may be added, removed or changed as long as neither the checkpoint's nor the
+    new one had begun by ``step``: every episode so far then had the plan the new flags give.
+
+    Args:
+        saved: the checkpoint's curriculum config as a dict (fields it lacks take their defaults).
+        config: the curriculum config the resumed run asks for.
+        step: the checkpoint's env step.
+
+    Returns:
+        ``{"curriculum": MIX_FIELDS}`` when the mixtures agree on every step so far, else None.
+    """
+    known = {f.name for f in dataclasses.fields(CurriculumConfig)}
+    old = CurriculumConfig(**{k: v for k, v in saved.items() if k in known})
+    same = (old.mix_share, mix_begins(old)) == (config.mix_share, mix_begins(config))
+    return {"curriculum": MIX_FIELDS} if same or min(mix_begins(old), mix_begins(config)) >= step else None
+
+
+def _goal_subset(config: CurriculumConfig, k: int, n_goal: int, candidates: int, end: bool,
+                 rng: np.random.Generator) -> dict:
+    """Reset options of a goal-simulation episode whose sub-goal is ``k`` of ``candidates`` elements."""
+    subset = sorted(int(i) for i in rng.choice(candidates, size=k, replace=False))
+    narrow = config.subgoal_instruction == "subset"
+    if narrow and subset == [n_goal]:
+        # "Just submit" has no instruction of its own to show: draw one goal item instead.
+        subset = [int(rng.integers(n_goal))]
+    options: dict = {"goal_subset": [i for i in subset if i < n_goal]}
+    if end:
+        options["goal_subset_end"] = n_goal in subset
+    if narrow:
+        options["goal_subset_instruction"] = True
+    return options
+
+
 def curriculum_options(
     config: CurriculumConfig, step: int, n_goal: int, rng: np.random.Generator, end: bool = False
 ) -> tuple[dict, float]:
     """Reset options for the next training episode and the curriculum level.
+
+    From ``mix_begins(config)`` on, a share ``mix_share`` of the episodes keeps the curriculum
+    at a level drawn uniformly: warm-start p from (0, initial_p], goal-sim K from 1 to all but one.
+    The draw uses ``rng`` only then, so the episodes before it are the same with or without it.
 
     Args:
         config: the curriculum config.
@@ -155,23 +206,17 @@ def curriculum_options(
         off or over) and the level to log (p for warm-start, K / candidates for goal-sim,
         0 for none).
     """
+    mixed = step >= mix_begins(config) and rng.random() < config.mix_share
     if config.kind == "warm-start":
-        p = warm_start_p(config, step)
+        p = config.initial_p * (1.0 - rng.random()) if mixed else warm_start_p(config, step)
         return ({"warm_start_p": p} if p > 0 else {}), p
     if config.kind == "goal-sim":
         candidates = n_goal + int(end and n_goal > 0)
-        k = goal_subset_size(config, step, candidates)
+        if mixed and candidates > 1:
+            k = int(rng.integers(1, candidates))
+        else:
+            k = goal_subset_size(config, step, candidates)
         if k >= candidates:
             return {}, 1.0
-        subset = sorted(int(i) for i in rng.choice(candidates, size=k, replace=False))
-        narrow = config.subgoal_instruction == "subset"
-        if narrow and subset == [n_goal]:
-            # "Just submit" has no instruction of its own to show: draw one goal item instead.
-            subset = [int(rng.integers(n_goal))]
-        options: dict = {"goal_subset": [i for i in subset if i < n_goal]}
-        if end:
-            options["goal_subset_end"] = n_goal in subset
-        if narrow:
-            options["goal_subset_instruction"] = True
-        return options, k / candidates
+        return _goal_subset(config, k, n_goal, candidates, end, rng), k / candidates
     return {}, 0.0

@@ -135,6 +135,21 @@ def test_resume_may_change_a_learning_rate_decay_only_where_it_keeps_the_past(tm
     assert late and all(r == pytest.approx(1e-4) for r in late)
 
 
+def test_resume_may_add_a_curriculum_mix_that_starts_after_the_checkpoint(tmp_path):
+    dqn = dataclasses.replace(DQN, eval_interval=0)
+    cur = CurriculumConfig(kind="warm-start", decay_steps=60)
+    trainer(tmp_path, 120, dqn=dqn, curriculum=cur).run()
+    mixed = dataclasses.replace(cur, mix_share=1.0, mix_start=120)
+    with pytest.raises(CheckpointError, match="mix_share"):  # it would have acted on steps 60-120
+        trainer(tmp_path, 200, dqn=dqn, curriculum=dataclasses.replace(mixed, mix_start=0), resume=True)
+    trainer(tmp_path, 200, dqn=dqn, curriculum=mixed, resume=True).run()
+    levels = {m["global_step"]: m["curriculum/p"] for m in read_metrics(tmp_path / "metrics.jsonl")
+              if "curriculum/p" in m}
+    assert all(p == 0 for s, p in levels.items() if 60 < s <= 120)
+    assert all(p > 0 for s, p in levels.items() if s > 140)  # every episode keeps the curriculum
+    assert load_checkpoint(tmp_path / "checkpoint.pt").configs["curriculum"]["mix_share"] == 1.0
+
+
 def test_best_checkpoint_holds_the_best_evaluation_and_survives_resume(tmp_path):
     trainer(tmp_path, 260).run()
     evals = [(m["eval/success_rate"], m["eval/mean_reward"], m["global_step"])

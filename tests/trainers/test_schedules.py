@@ -11,6 +11,7 @@ from trainers.checkpoint import CheckpointError
 from trainers.config import CurriculumConfig, DQNConfig
 from trainers.schedules import (
     curriculum_options,
+    curriculum_resume_ignores,
     exploration_eps,
     goal_subset_size,
     learning_rate,
@@ -120,3 +121,31 @@ def test_goal_simulation_with_the_sub_instruction_never_draws_submit_alone():
     assert all(len(o["goal_subset"]) == 1 and not o["goal_subset_end"] for o in drawn)  # K = 1: one item to show
     later = [curriculum_options(goal, 30, 3, rng, end=True)[0] for _ in range(80)]  # K = 2 of 4
     assert any(o["goal_subset_end"] for o in later) and all(o["goal_subset"] for o in later)
+
+
+def test_mix_keeps_a_share_of_curriculum_episodes_after_the_ramp():
+    rng = np.random.default_rng(0)
+    warm = CurriculumConfig(kind="warm-start", decay_steps=100, mix_share=0.25)
+    assert all(curriculum_options(warm, 99, 3, rng)[1] == pytest.approx(0.0085) for _ in range(20))  # ramp: no mix
+    ps = [curriculum_options(warm, 500, 3, rng)[1] for _ in range(400)]
+    kept = [p for p in ps if p > 0]
+    assert 70 < len(kept) < 130  # about a quarter
+    assert max(kept) <= 0.85 and min(kept) < 0.2 and max(kept) > 0.65  # p uniform over (0, initial_p]
+    goal = CurriculumConfig(kind="goal-sim", decay_steps=100, mix_share=0.5, mix_start=300)
+    assert all(curriculum_options(goal, 200, 3, rng, end=True) == ({}, 1.0) for _ in range(20))  # before mix_start
+    drawn = [curriculum_options(goal, 300, 3, rng, end=True) for _ in range(400)]
+    subgoals = [o for o, level in drawn if level < 1]
+    assert 150 < len(subgoals) < 250
+    sizes = {len(o["goal_subset"]) + o["goal_subset_end"] for o in subgoals}
+    assert sizes == {1, 2, 3}  # K from 1 to all but one of the 4 candidates
+
+
+def test_mix_may_change_on_resume_only_before_it_began():
+    plain = dataclasses.asdict(CurriculumConfig(kind="warm-start", decay_steps=1000))
+    mixed = CurriculumConfig(kind="warm-start", decay_steps=1000, mix_share=0.2, mix_start=4000)
+    assert curriculum_resume_ignores(plain, mixed, 4000) == {"curriculum": frozenset({"mix_share", "mix_start"})}
+    assert curriculum_resume_ignores(plain, mixed, 4001) is None
+    assert curriculum_resume_ignores(plain, dataclasses.replace(mixed, mix_start=0), 2000) is None  # at decay_steps
+    assert curriculum_resume_ignores(dataclasses.asdict(mixed), mixed, 9000)  # unchanged
+    assert curriculum_resume_ignores(dataclasses.asdict(mixed), dataclasses.replace(mixed, mix_share=0.3), 9000) is None
+    assert curriculum_resume_ignores({"kind": "warm-start"}, CurriculumConfig(kind="warm-start"), 50)  # old checkpoint
