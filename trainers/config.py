@@ -116,6 +116,13 @@ class CurriculumConfig:
     mix_start: int = 0
     """Env step from which mix_share applies; 0: where the ramp ends (decay_steps)."""
 
+    def __post_init__(self) -> None:
+        for name in ("initial_p", "mix_share"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"curriculum {name} must be within [0, 1], not {getattr(self, name)}")
+        if self.mix_start < 0 or self.decay_steps < 0:
+            raise ValueError("curriculum decay_steps and mix_start must be 0 or more")
+
 
 # Each config class has its own option prefix so that names never collide
 # (``DQNConfig.gamma`` is ``--gamma``, ``RewardConfig.gamma`` is ``--reward-gamma``).

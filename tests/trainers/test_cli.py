@@ -57,6 +57,8 @@ def test_show_writes_a_screenshot(tmp_path):
         (("train", "--task", "nope", "--steps", "10", "--out", "/tmp/qweb-never-written"), "unknown task 'nope'"),
         (("train-inet", "--task", "nope", "--steps", "10", "--out", "/tmp/qweb-never-written"), "unknown task 'nope'"),
         (("eval", "--task", "click-test", "--policy", "/no/such/file.pt"), "--policy must be"),
+        (("train", "--task", "click-test", "--curriculum", "warm-start", "--curriculum-mix-share", "1.5", "--steps",
+          "10", "--out", "/tmp/qweb-never-written"), "curriculum mix_share must be within [0, 1], not 1.5"),
     ],
 )
 def test_bad_input_gets_a_one_line_error(args, message):
