@@ -27,7 +27,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from browser_env.tasks import TaskSpec, pages_root
+from browser_env.tasks import CLOCK_JS, TaskSpec, pages_root
 
 RUNTIME_JS = pages_root() / "core" / "runtime.js"
 FORM_TASK_JS = Path(__file__).with_name("js") / "form_task.js"
@@ -95,6 +95,6 @@ def form_task(page: str | Path, spec_path: str | Path) -> TaskSpec:
         instruction_space=len(spec["instructions"]),
         source="form",
         mount="/form",
-        init_scripts=(RUNTIME_JS, data, FORM_TASK_JS),
+        init_scripts=(CLOCK_JS, RUNTIME_JS, data, FORM_TASK_JS),
         reload_on_reset=True,
     )

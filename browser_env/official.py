@@ -4,9 +4,10 @@ With the ``miniwob`` extra installed, every task the package registers with gymn
 (``miniwob/<name>-v1``) becomes a qweb task ``miniwob:<name>``; its gymnasium id is
 ``qweb/miniwob.<name>-v0`` (``gymnasium.make`` reads ``:`` as ``module:id``). The pages are
 read from the package's ``html`` folder at run time and never copied here; the
-adapter ``js/miniwob_adapter.js`` gives them the qweb page protocol (virtual clock,
-seeded random generator, status from the page's raw reward). The instruction fields
-come from the package's own extractor (``miniwob.fields``).
+adapter ``js/miniwob_adapter.js`` gives them the qweb page protocol (the shared virtual
+clock ``miniwob_html/core/clock.js``, injected before it; a seeded random generator; status
+from the page's raw reward). The instruction fields come from the package's own extractor
+(``miniwob.fields``).
 
 Importing this module does not import ``miniwob``; the functions raise ImportError
 when the package is absent.
@@ -21,7 +22,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from browser_env.tasks import TaskSpec, UnknownTaskError
+from browser_env.tasks import CLOCK_JS, TaskSpec, UnknownTaskError
 
 logger = logging.getLogger(__name__)
 
@@ -219,7 +220,7 @@ def _spec(name: str, root: Path, package_flags: dict[str, bool]) -> TaskSpec:
         max_fields=n_fields,
         source="miniwob",
         mount=MOUNT,
-        init_scripts=(ADAPTER_JS,),
+        init_scripts=(CLOCK_JS, ADAPTER_JS),
         fields_from_utterance=PackageFields(name),
         deterministic=name not in _NONDETERMINISTIC and not flagged,
         note=note,

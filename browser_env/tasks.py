@@ -84,6 +84,11 @@ def pages_root() -> Path:
     return Path(str(resources.files("miniwob_html")))
 
 
+# The virtual clock every page runs on (bundled pages load it with a script tag; user forms
+# and official pages get it injected before their runtime or adapter).
+CLOCK_JS = pages_root() / "core" / "clock.js"
+
+
 def load_spec(meta_path: Path, root: Path) -> TaskSpec:
     """Read one task's ``<name>.json``, with a clear error when it is malformed."""
     try:

@@ -1,11 +1,12 @@
 // qweb adapter for the official MiniWoB++ pages (the `miniwob` package).
 //
-// Injected after driver.js and before the page's own scripts. It gives an
-// official page the `window.QWEB` runtime protocol of our bundled pages
-// (docs/task-protocol.md) on top of the page's own `core` object:
-//   - a virtual clock (Date, performance.now, timers, requestAnimationFrame)
-//     that advances only through advanceClock, so slow training never runs
-//     the page's timers out and a seed replays the same episode;
+// Injected after driver.js and miniwob_html/core/clock.js, before the page's own
+// scripts. It gives an official page the `window.QWEB` runtime protocol of our
+// bundled pages (docs/task-protocol.md) on top of the page's own `core` object:
+//   - the shared virtual clock (core/clock.js: Date, performance.now, timers,
+//     requestAnimationFrame) that advances only through advanceClock, so slow
+//     training never runs the page's timers out and a seed replays the same
+//     episode; each reset rewinds it to time 0 after running out pending work;
 //   - Math.random seeded before the page's scripts; each reset re-seeds it
 //     through the page's own Math.seedrandom, as the miniwob package does;
 //   - reset(seed) starts an episode with core.startEpisodeReal(); the page's
@@ -17,6 +18,7 @@
 (function () {
   'use strict';
   if (window.QWEB || window.top !== window) return; // flight tasks nest a whole site in an iframe
+  if (!window.__qwebClock) throw new Error('qweb adapter: inject core/clock.js before miniwob_adapter.js');
 
   // ---------------------------------------------------------------- RNG --
   // Until the page's core defines Math.seedrandom, load-time randomness
@@ -77,94 +79,10 @@
   };
 
   // -------------------------------------------------------- virtual clock --
-  const RealDate = Date;
-  const EPOCH_MS = RealDate.UTC(2026, 0, 15, 12, 0, 0);
-  // epoch: 0 for timers made while the page loads, then the episode number.
-  const clock = { now: 0, timers: [], nextId: 1, epoch: 0 };
-
-  function VirtualDate(...args) {
-    if (!(this instanceof VirtualDate)) return new RealDate(EPOCH_MS + clock.now).toString();
-    if (args.length === 0) return new RealDate(EPOCH_MS + clock.now);
-    return new RealDate(...args);
-  }
-  VirtualDate.prototype = RealDate.prototype;
-  VirtualDate.now = function () { return EPOCH_MS + clock.now; };
-  VirtualDate.UTC = RealDate.UTC;
-  VirtualDate.parse = RealDate.parse;
-  window.Date = VirtualDate;
-  if (window.performance) window.performance.now = function () { return clock.now; };
-
-  function addTimer(fn, delay, repeat, args) {
-    const id = clock.nextId++;
-    const ms = Math.max(0, Number(delay) || 0);
-    clock.timers.push({ id: id, at: clock.now + ms, every: repeat ? Math.max(1, ms) : 0, fn: fn, args: args,
-      epoch: clock.epoch, dormant: false });
-    return id;
-  }
-  function clearTimer(id) { clock.timers = clock.timers.filter(function (t) { return t.id !== id; }); }
-  window.setTimeout = function (fn, delay, ...args) { return addTimer(fn, delay, false, args); };
-  window.setInterval = function (fn, delay, ...args) { return addTimer(fn, delay, true, args); };
-  window.clearTimeout = clearTimer;
-  window.clearInterval = clearTimer;
-  window.requestAnimationFrame = function (fn) { return addTimer(function () { fn(clock.now); }, 16, false, []); };
-  window.cancelAnimationFrame = clearTimer;
-
-  function nextDue(end) {
-    let due = null;
-    for (const t of clock.timers) {
-      if (t.dormant || t.at > end) continue;
-      if (due === null || t.at < due.at || (t.at === due.at && t.id < due.id)) due = t;
-    }
-    return due;
-  }
-
-  function advanceClock(ms) {
-    const end = clock.now + Math.max(0, ms);
-    // Run due timers in time order; a timer may schedule more timers.
-    for (let guard = 0; guard < 10000; guard++) {
-      const due = nextDue(end);
-      if (due === null) break;
-      clock.now = Math.max(clock.now, due.at);
-      if (due.every) due.at += due.every; else clearTimer(due.id);
-      try {
-        if (typeof due.fn === 'function') due.fn(...due.args);
-        else if (typeof due.fn === 'string') (0, eval)(due.fn); // setTimeout('code', ms), as browsers allow
-      } catch (e) { pageFault(e); } // a throwing timer does not stop the others, as in a browser
-    }
-    clock.now = end;
-  }
-
-  // Load-time one-shot timers (jQuery's ready handlers, deferred setup) run
-  // before the first episode; cap how far ahead they may lie.
-  const LOAD_FLUSH_MS = 2000;
-  // Work the last episode left pending (animations, delayed reveals, its
-  // own intervals) runs out for at most this long before the next one starts.
-  const SETTLE_MS = 3000;
-  let loaded = false;
-
-  /** Advance while a timer of the given kind is due within `horizon` ms of now. */
-  function drain(pending, horizon) {
-    const limit = clock.now + horizon;
-    for (let guard = 0; guard < 2000; guard++) {
-      let at = Infinity;
-      for (const t of clock.timers) if (!t.dormant && pending(t) && t.at < at) at = t.at;
-      if (at > limit) break;
-      advanceClock(Math.max(0, at - clock.now));
-    }
-  }
-
-  /**
-   * Every episode starts at virtual time 0, quiescent: pending one-shot work runs out
-   * first (stopping it behind a library's back would leave jQuery or d3 believing an
-   * animation frame is still queued), and intervals restart in phase.
-   */
-  function rewindClock() {
-    if (!loaded) drain(function (t) { return !t.every; }, LOAD_FLUSH_MS);
-    else drain(function (t) { return !t.every || t.epoch > 0; }, SETTLE_MS);
-    loaded = true;
-    for (const t of clock.timers) t.at = t.every ? t.every : Math.max(0, t.at - clock.now);
-    clock.now = 0;
-  }
+  // The clock of every qweb page (miniwob_html/core/clock.js, injected just before this
+  // file). A throwing timer is a page fault; the others still run.
+  const clock = window.__qwebClock.install();
+  clock.onError(pageFault);
 
   // ------------------------------------------------------- page state --
   // What a reload would restore but core.startEpisodeReal() does not: pages that
@@ -247,24 +165,21 @@
   }
 
   /** The page's episode timeout stays scheduled (endEpisode needs its id) but never fires. */
-  function silenceEpisodeTimer(c) {
-    for (const t of clock.timers) if (t.id === c.EP_TIMER) t.dormant = true;
-  }
+  function silenceEpisodeTimer(c) { clock.makeDormant(c.EP_TIMER); }
 
   function rawReward() { return Number(window.WOB_RAW_REWARD_GLOBAL) || 0; }
 
   const QWEB = {
     version: 1,
     source: 'miniwob',
-    advanceClock: advanceClock,
+    advanceClock: clock.advance,
 
     /** Start episode `seed` through the page's own core, without reloading the page. */
     reset: function (seed, options) {
       options = options || {};
       if (Array.isArray(options.goal_subset)) throw new Error('official MiniWoB++ tasks have no goal items (goal_subset)');
       const c = core();
-      rewindClock();
-      clock.epoch += 1;
+      clock.rewind(); // time 0, quiescent, a new epoch
       if (c.cover_div == null) c.startEpisode(); // the page's onload normally does this
       restorePageState();
       fault = null;
@@ -273,7 +188,7 @@
       if (typeof c.setDataMode === 'function') c.setDataMode(String(options.data_mode || 'train'));
       c.startEpisodeReal();
       silenceEpisodeTimer(c);
-      advanceClock(0); // zero-delay work scheduled by genProblem
+      clock.advance(0); // zero-delay work scheduled by genProblem
       ep.utterance = typeof c.getUtterance === 'function' ? c.getUtterance() : '';
       ep.started = true;
       return QWEB.describe();
@@ -288,7 +203,7 @@
       const done = ep.started && Boolean(window.WOB_DONE_GLOBAL);
       const raw = rawReward();
       return {
-        done: done, success: done && raw >= 1 - 1e-9, potential: 0, satisfied: [], time_ms: clock.now,
+        done: done, success: done && raw >= 1 - 1e-9, potential: 0, satisfied: [], time_ms: clock.now(),
         error: fault, raw_reward: raw, reason: window.WOB_REWARD_REASON == null ? null : String(window.WOB_REWARD_REASON),
       };
     },

@@ -1,10 +1,10 @@
 // qweb page runtime: one protocol for every bundled task page.
 //
-// A task page loads this file, then its own task script, which calls
-// `QWEB.defineTask({...})` (see docs/task-protocol.md). The runtime owns:
+// A task page loads core/clock.js, this file, then its own task script, which
+// calls `QWEB.defineTask({...})` (see docs/task-protocol.md). The runtime owns:
 //   - a seeded random generator (Math.random is replaced by it),
-//   - a virtual clock (Date, performance.now, timers) that advances only when
-//     the environment says so, so episodes never depend on the wall clock,
+//   - the virtual clock of core/clock.js (Date, performance.now, timers), which
+//     advances only when the environment says so (QWEB.advanceClock),
 //   - the episode lifecycle: reset(seed) -> instruction, finish() -> done,
 //   - goal items evaluated on the live DOM (potential = satisfied / total),
 //   - the oracle protocol (next action towards a goal item).
@@ -37,49 +37,9 @@
   }
 
   // -------------------------------------------------------- virtual clock --
-  const RealDate = Date;
-  const EPOCH_MS = RealDate.UTC(2026, 0, 15, 12, 0, 0);
-  const clock = { now: 0, timers: [], nextId: 1 };
-
-  function VirtualDate(...args) {
-    if (!(this instanceof VirtualDate)) return new RealDate(EPOCH_MS + clock.now).toString();
-    if (args.length === 0) return new RealDate(EPOCH_MS + clock.now);
-    return new RealDate(...args);
-  }
-  VirtualDate.prototype = RealDate.prototype;
-  VirtualDate.now = function () { return EPOCH_MS + clock.now; };
-  VirtualDate.UTC = RealDate.UTC;
-  VirtualDate.parse = RealDate.parse;
-  window.Date = VirtualDate;
-  if (window.performance) window.performance.now = function () { return clock.now; };
-
-  function addTimer(fn, delay, repeat, args) {
-    const id = clock.nextId++;
-    const ms = Math.max(0, Number(delay) || 0);
-    clock.timers.push({ id: id, at: clock.now + ms, every: repeat ? Math.max(1, ms) : 0, fn: fn, args: args });
-    return id;
-  }
-  function clearTimer(id) { clock.timers = clock.timers.filter(function (t) { return t.id !== id; }); }
-  window.setTimeout = function (fn, delay, ...args) { return addTimer(fn, delay, false, args); };
-  window.setInterval = function (fn, delay, ...args) { return addTimer(fn, delay, true, args); };
-  window.clearTimeout = clearTimer;
-  window.clearInterval = clearTimer;
-  window.requestAnimationFrame = function (fn) { return addTimer(function () { fn(clock.now); }, 16, false, []); };
-  window.cancelAnimationFrame = clearTimer;
-
-  function advanceClock(ms) {
-    const end = clock.now + Math.max(0, ms);
-    // Run due timers in time order; a timer may schedule more timers.
-    for (let guard = 0; guard < 10000; guard++) {
-      let due = null;
-      for (const t of clock.timers) if (t.at <= end && (due === null || t.at < due.at || (t.at === due.at && t.id < due.id))) due = t;
-      if (due === null) break;
-      clock.now = Math.max(clock.now, due.at);
-      if (due.every) due.at += due.every; else clearTimer(due.id);
-      if (typeof due.fn === 'function') due.fn(...due.args);
-    }
-    clock.now = end;
-  }
+  // One clock for every qweb page (core/clock.js, loaded before this file).
+  if (!window.__qwebClock) throw new Error('qweb runtime: load core/clock.js before core/runtime.js');
+  const clock = window.__qwebClock.install();
 
   // ------------------------------------------------------------ episode --
   let task = null;
@@ -143,13 +103,13 @@
     // Goal simulation: reaching the sub-goal ends the episode as a success, unless the
     // sub-goal includes the page's own end (its submit): then the page ends it (finish).
     if (!ep.done && ep.subset !== null && !ep.subsetEnd && g.all) { ep.done = true; ep.success = true; }
-    return { done: ep.done, success: ep.success, potential: g.potential, satisfied: g.satisfied, time_ms: clock.now, error: ep.error };
+    return { done: ep.done, success: ep.success, potential: g.potential, satisfied: g.satisfied, time_ms: clock.now(), error: ep.error };
   }
 
   const QWEB = {
     version: 1,
     makeRng: makeRng,
-    advanceClock: advanceClock,
+    advanceClock: clock.advance,
     normalise: normalise,
     fieldValue: fieldValue,
 
@@ -175,7 +135,7 @@
     reset: function (seed, options) {
       if (task === null) throw new Error('page defined no task (QWEB.defineTask was never called)');
       options = options || {};
-      clock.now = 0; clock.timers = []; clock.nextId = 1;
+      clock.reset();
       ep.seed = seed >>> 0; ep.done = false; ep.success = false; ep.error = null; ep.subset = null; ep.subsetEnd = false;
       const rng = makeRng(ep.seed);
       Math.random = rng;
