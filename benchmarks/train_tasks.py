@@ -4,7 +4,7 @@ Usage: python benchmarks/train_tasks.py --tasks click-button:2000 login-user:400
 Each row is reproduced by:
     qweb train --task T --steps N --out runs/T --seed 0 [extra]
     qweb eval --task T --policy runs/T/checkpoint.pt --episodes 100 --seed 10000000 --json
-    (and the same with runs/T/best.pt, the policy of the run's best periodic evaluation)
+    (the same with --avoid-loops, and with runs/T/best.pt, the policy of the run's best periodic evaluation)
 Results are appended to results/qweb_tasks.json and rewritten into results/qweb_tasks.md.
 """
 
@@ -31,12 +31,14 @@ def run_row(task: str, steps: int, extra: list[str], runs: Path) -> dict:
     out = runs / task
     train_run(["--task", task, "--steps", str(steps), "--seed", "0", "--no-progress", *extra], out)
     ev = evaluate_greedy(env_id(task), out / "checkpoint.pt", 100, EVAL_SEED)
+    loops = evaluate_greedy(env_id(task), out / "checkpoint.pt", 100, EVAL_SEED, avoid_loops=True)
     best = None
     if (found := best_checkpoint(out)) is not None:  # the best periodic evaluation's policy (own seed block)
         best = {"step": found[1], "success": evaluate_greedy(env_id(task), found[0], 100, EVAL_SEED)["success_rate"]}
     log = read_run(out)
     return {"task": task, "steps": steps, "extra": " ".join(extra), "success": ev["success_rate"],
-            "mean_reward": ev["mean_reward"], "best": best, "train_seconds": round(log.wall_seconds, 1),
+            "success_avoid_loops": loops["success_rate"], "mean_reward": ev["mean_reward"], "best": best,
+            "train_seconds": round(log.wall_seconds, 1),
             "time": log.summary.get("time", {}), "paper_qweb": PAPER_QWEB.get(task)}
 
 
@@ -48,16 +50,19 @@ def write_table(rows: list[dict], out: Path) -> None:
         "`qweb train --task T --steps N --out runs/T --seed 0 [options]`, then "
         "`qweb eval --task T --policy runs/T/checkpoint.pt --episodes 100 --seed 10000000 --json`.",
         "",
-        "| task | options | env steps | train wall-clock (s) | success % | best.pt success % (its step) | "
-        "paper QWeb % |",
-        "|---|---|---|---|---|---|---|",
+        "| task | options | env steps | train wall-clock (s) | success % | with --avoid-loops % | "
+        "best.pt success % (its step) | paper QWeb % |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         best = r.get("best")
         best_text = f"{100 * best['success']:.0f} ({best['step']})" if best else ""
+        loops = f"{100 * r['success_avoid_loops']:.0f}" if r.get("success_avoid_loops") is not None else ""
         lines.append(f"| {r['task']} | {r['extra'] or '(plain QWeb)'} | {r['steps']} | {r['train_seconds']} | "
-                     f"{100 * r['success']:.0f} | {best_text} | {r['paper_qweb']} |")
-    lines += ["", "best.pt: the policy of the run's best periodic evaluation (20 episodes on a seed block of its own, "
+                     f"{100 * r['success']:.0f} | {loops} | {best_text} | {r['paper_qweb']} |")
+    lines += ["", "With --avoid-loops: the same checkpoint and seeds, the greedy policy never repeating an action in a "
+              "page state it has acted in (`qweb eval --avoid-loops`); blank for rows made before the column existed.",
+              "", "best.pt: the policy of the run's best periodic evaluation (20 episodes on a seed block of its own, "
               "trainers/dqn.py), tested on the same 100 held-out seeds; blank for runs made before best.pt existed."]
     (out / "qweb_tasks.md").write_text("\n".join(lines) + "\n")
 
