@@ -33,6 +33,8 @@ class DQNConfig:
     """Env step where the decay to final_learning_rate begins."""
     lr_decay_steps: int = 0
     """Steps the decay lasts before the step size holds (0: until the run's --steps; a resume keeps past rates)."""
+    lr_corners: str = ""
+    """After the decay, STEP:RATE corners (comma or space apart) the step size runs through linearly, then holds."""
     buffer_size: int = 25_000
     """Replay buffer capacity in transitions (the paper's 25000)."""
     learning_starts: int = 200
@@ -87,6 +89,11 @@ class DQNConfig:
     """Intra-op threads of torch; 1 is far faster for this small net next to a browser."""
     num_envs: int = 1
     """Pages stepped together in one browser while collecting (one batched forward pass acts for all)."""
+
+    def __post_init__(self) -> None:
+        from trainers.schedules import lr_corners  # schedules imports this module
+
+        lr_corners(self)  # a malformed --lr-corners is refused before any training starts
 
 
 @dataclass(frozen=True)

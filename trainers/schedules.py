@@ -35,8 +35,31 @@ def exploration_eps(config: DQNConfig, total_steps: int, step: int) -> float:
     return linear_schedule(config.exploration_initial_eps, config.exploration_final_eps, duration, step)
 
 
-LR_SCHEDULE_FIELDS = frozenset({"final_learning_rate", "lr_decay_start", "lr_decay_steps"})
+LR_SCHEDULE_FIELDS = frozenset({"final_learning_rate", "lr_decay_start", "lr_decay_steps", "lr_corners"})
 """The DQNConfig fields of the learning-rate schedule."""
+
+
+def lr_corners(config: DQNConfig) -> list[tuple[int, float]]:
+    """The ``lr_corners`` of a config as (step, rate) pairs.
+
+    Raises:
+        ValueError: a malformed list, steps not increasing after the decay's end, a rate not
+            above 0, or corners without a decay of fixed length to follow.
+    """
+    if not config.lr_corners.strip():
+        return []
+    try:
+        items = config.lr_corners.replace(",", " ").split()
+        corners = [(int(a), float(b)) for a, b in (item.split(":") for item in items)]
+    except ValueError:
+        raise ValueError(f"--lr-corners {config.lr_corners!r}: expected STEP:RATE items apart by commas or spaces") from None
+    if config.final_learning_rate <= 0 or config.lr_decay_steps <= 0:
+        raise ValueError("--lr-corners follow the decay: give --final-learning-rate and --lr-decay-steps too")
+    steps = [config.lr_decay_start + config.lr_decay_steps] + [c[0] for c in corners]
+    if any(b <= a for a, b in zip(steps, steps[1:], strict=False)) or any(r <= 0 for _, r in corners):
+        raise ValueError(f"--lr-corners {config.lr_corners!r}: steps must rise after the decay's end "
+                         f"({steps[0]}) and rates be above 0")
+    return corners
 
 
 def learning_rate(config: DQNConfig, total_steps: int, step: int) -> float:
@@ -44,12 +67,20 @@ def learning_rate(config: DQNConfig, total_steps: int, step: int) -> float:
 
     ``learning_rate``; with ``final_learning_rate`` set, a linear decay to it that starts at
     ``lr_decay_start`` and lasts ``lr_decay_steps`` (0: until ``total_steps``, the run's
-    --steps), then holds.
+    --steps), then holds; ``lr_corners`` then lead it linearly through more (step, rate)
+    points and hold the last.
     """
     if config.final_learning_rate <= 0 or step <= config.lr_decay_start:
         return config.learning_rate
     duration = config.lr_decay_steps or total_steps - config.lr_decay_start
-    return linear_schedule(config.learning_rate, config.final_learning_rate, duration, step - config.lr_decay_start)
+    prev = (config.lr_decay_start + duration, config.final_learning_rate)
+    if step <= prev[0]:
+        return linear_schedule(config.learning_rate, config.final_learning_rate, duration, step - config.lr_decay_start)
+    for corner in lr_corners(config):
+        if step <= corner[0]:
+            return linear_schedule(prev[1], corner[1], corner[0] - prev[0], step - prev[0])
+        prev = corner
+    return prev[1]
 
 
 def same_learning_rates(a: DQNConfig, a_total: int, b: DQNConfig, b_total: int, step: int) -> bool:
@@ -62,6 +93,7 @@ def same_learning_rates(a: DQNConfig, a_total: int, b: DQNConfig, b_total: int, 
     for c, total in ((a, a_total), (b, b_total)):
         if c.final_learning_rate > 0:
             corners |= {c.lr_decay_start, c.lr_decay_start + (c.lr_decay_steps or total - c.lr_decay_start)}
+            corners |= {t for t, _ in lr_corners(c)}
     return all(math.isclose(learning_rate(a, a_total, t), learning_rate(b, b_total, t), rel_tol=1e-9, abs_tol=1e-15)
                for t in corners if 0 <= t <= step)
 

@@ -133,6 +133,13 @@ def test_resume_may_change_a_learning_rate_decay_only_where_it_keeps_the_past(tm
     late = [m["train/learning_rate"] for m in read_metrics(tmp_path / "metrics.jsonl")
             if m["global_step"] > 200 and "train/learning_rate" in m]
     assert late and all(r == pytest.approx(1e-4) for r in late)
+    # corners after the checkpoint lead the held rate on to a second one
+    corners = dataclasses.replace(decayed, lr_decay_steps=80, lr_corners="260:0.0001,300:0.00001")
+    trainer(tmp_path, 320, dqn=corners, resume=True).run()
+    rates = {m["global_step"]: m["train/learning_rate"] for m in read_metrics(tmp_path / "metrics.jsonl")
+             if "train/learning_rate" in m}
+    assert rates[260] == pytest.approx(1e-4) and rates[280] == pytest.approx(5.5e-5)
+    assert rates[320] == pytest.approx(1e-5)
 
 
 def test_resume_may_add_a_curriculum_mix_that_starts_after_the_checkpoint(tmp_path):

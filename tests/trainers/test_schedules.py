@@ -94,6 +94,35 @@ def test_resume_may_change_only_a_schedule_with_the_same_past():
         resume_may_change(saved, 1000, to_end, 3000, 1000)
 
 
+def test_corners_after_the_decay_lead_the_rate_on_and_hold_the_last():
+    held = DQNConfig(learning_rate=1e-3, final_learning_rate=1e-4, lr_decay_start=600, lr_decay_steps=400)
+    more = dataclasses.replace(held, lr_corners="2000:1e-4,3000:1e-5")
+    assert learning_rate(dataclasses.replace(held, lr_corners="2000:1e-4 3000:1e-5"), 5000, 2500) == pytest.approx(5.5e-5)
+    assert learning_rate(more, 5000, 800) == pytest.approx(5.5e-4)  # the decay is unchanged
+    assert learning_rate(more, 5000, 1500) == pytest.approx(1e-4)  # held until the first corner
+    assert learning_rate(more, 5000, 2500) == pytest.approx(5.5e-5)
+    assert learning_rate(more, 5000, 3000) == pytest.approx(1e-5) == learning_rate(more, 5000, 9000)
+    # adding the corners after step 2000 keeps the past; adding them at 2500 would not
+    assert same_learning_rates(held, 2000, more, 5000, 2000)
+    assert not same_learning_rates(held, 2500, more, 5000, 2500)
+    assert resume_may_change(dataclasses.asdict(held), 2000, more, 5000, 2000)
+    assert resume_may_change(dataclasses.asdict(held), 2500, more, 5000, 2500) is None
+
+
+@pytest.mark.parametrize("corners, message", [
+    ("2000", "expected STEP:RATE"),
+    ("2000:x", "expected STEP:RATE"),
+    ("900:1e-5", "steps must rise after the decay's end"),  # the decay ends at 1000
+    ("2000:1e-5,1500:1e-6", "steps must rise"),
+    ("2000:0", "rates be above 0"),
+])
+def test_malformed_corners_are_refused_when_the_config_is_made(corners, message):
+    with pytest.raises(ValueError, match=message):
+        DQNConfig(final_learning_rate=1e-4, lr_decay_start=600, lr_decay_steps=400, lr_corners=corners)
+    with pytest.raises(ValueError, match="give --final-learning-rate and --lr-decay-steps"):
+        DQNConfig(final_learning_rate=1e-4, lr_decay_start=600, lr_corners="2000:1e-5")  # decay until --steps
+
+
 def test_training_and_evaluation_seeds_are_disjoint():
     largest_train = train_seed(999, 999_999)
     assert largest_train < EVAL_SEED_BASE == eval_seed(0) < eval_seed(10_000) < 2**31 - 1
