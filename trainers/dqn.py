@@ -74,13 +74,7 @@ from trainers.metrics import EpisodeWindow, MetricsWriter, Timers
 from trainers.plot import plot_learning_curve
 from trainers.replay import ReplayBuffer, ReplayFormatError
 from trainers.rollout import run_episodes
-from trainers.schedules import (
-    curriculum_options,
-    curriculum_resume_ignores,
-    exploration_eps,
-    learning_rate,
-    lr_resume_ignores,
-)
+from trainers.schedules import curriculum_options, exploration_eps, learning_rate, resume_ignores
 from trainers.seeding import EVAL_SEED_BASE, capture_rng, restore_rng, seed_everything, train_seed
 
 logger = logging.getLogger(__name__)
@@ -221,9 +215,7 @@ class Trainer:
             "reward": dataclasses.asdict(type(self.reward)()),
             "curriculum": dataclasses.asdict(type(self.curriculum)()),
         }
-        step = int(ckpt.counters["global_step"])
-        free = (lr_resume_ignores(ckpt, self.dqn, self.total_steps) or {}) | (
-            curriculum_resume_ignores(ckpt.configs.get("curriculum", {}), self.curriculum, step) or {})
+        free = resume_ignores(ckpt, self.dqn, self.total_steps, self.curriculum)
         check_compatible(ckpt, task=self.task, configs=self.configs(), defaults=defaults, ignore=free)
         try:
             self.rb.load(self.out / REPLAY_NAME, obs_cls=EncodedObs)

@@ -38,7 +38,7 @@ from trainers.learner import set_learning_rate
 from trainers.metrics import EpisodeWindow, MetricsWriter, Timers
 from trainers.plot import plot_learning_curve
 from trainers.replay import ReplayBuffer, ReplayFormatError
-from trainers.schedules import exploration_eps, learning_rate, lr_resume_ignores
+from trainers.schedules import exploration_eps, learning_rate, resume_ignores
 from trainers.seeding import capture_rng, eval_seed, restore_rng, seed_everything, train_seed
 
 logger = logging.getLogger(__name__)
@@ -249,7 +249,7 @@ class INETTrainer:
         ckpt = load_checkpoint(self.out / CHECKPOINT_NAME)
         if ckpt.extra.get("kind") != KIND:
             raise CheckpointError(f"{self.out}: the checkpoint there is not an INET run")
-        free = lr_resume_ignores(ckpt, self.dqn, self.total_steps)
+        free = resume_ignores(ckpt, self.dqn, self.total_steps)
         check_compatible(ckpt, task=self.task, configs=self.configs(), ignore=free)
         try:
             from agent import EncodedObs

@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
+from typing import TypeVar
 
 import numpy as np
 
 from trainers.checkpoint import Checkpoint, CheckpointError
 from trainers.config import CurriculumConfig, DQNConfig
+
+C = TypeVar("C", DQNConfig, CurriculumConfig)
 
 
 def linear_schedule(start: float, end: float, duration: int, step: int) -> float:
@@ -39,18 +43,19 @@ LR_SCHEDULE_FIELDS = frozenset({"final_learning_rate", "lr_decay_start", "lr_dec
 """The DQNConfig fields of the learning-rate schedule."""
 
 
-def lr_corners(config: DQNConfig) -> list[tuple[int, float]]:
-    """The ``lr_corners`` of a config as (step, rate) pairs.
+@functools.lru_cache(maxsize=16)
+def lr_corners(config: DQNConfig) -> tuple[tuple[int, float], ...]:
+    """The ``lr_corners`` of a config as (step, rate) pairs (parsed once per config).
 
     Raises:
         ValueError: a malformed list, steps not increasing after the decay's end, a rate not
             above 0, or corners without a decay of fixed length to follow.
     """
     if not config.lr_corners.strip():
-        return []
+        return ()
     try:
         items = config.lr_corners.replace(",", " ").split()
-        corners = [(int(a), float(b)) for a, b in (item.split(":") for item in items)]
+        corners = tuple((int(a), float(b)) for a, b in (item.split(":") for item in items))
     except ValueError:
         raise ValueError(f"--lr-corners {config.lr_corners!r}: expected STEP:RATE items apart by commas or spaces") from None
     if config.final_learning_rate <= 0 or config.lr_decay_steps <= 0:
@@ -98,6 +103,12 @@ def same_learning_rates(a: DQNConfig, a_total: int, b: DQNConfig, b_total: int, 
                for t in corners if 0 <= t <= step)
 
 
+def _saved(cls: type[C], saved: dict) -> C:
+    """A config rebuilt from a checkpoint's dict; fields it lacks (written before they existed) take defaults."""
+    known = {f.name for f in dataclasses.fields(cls)}
+    return cls(**{k: v for k, v in saved.items() if k in known})
+
+
 def resume_may_change(saved: dict, saved_total: int, config: DQNConfig, total: int,
                       step: int) -> dict[str, frozenset[str]] | None:
     """The DQN fields a resume at ``step`` may change: ``check_compatible``'s ``ignore``.
@@ -118,8 +129,7 @@ def resume_may_change(saved: dict, saved_total: int, config: DQNConfig, total: i
         CheckpointError: the flags are the same, but a decay that lasts until --steps would be
             stretched to a new --steps, changing the step sizes of steps already taken.
     """
-    known = {f.name for f in dataclasses.fields(DQNConfig)}
-    old = DQNConfig(**{k: v for k, v in saved.items() if k in known})
+    old = _saved(DQNConfig, saved)
     if same_learning_rates(old, saved_total, config, total, step):
         return {"dqn": LR_SCHEDULE_FIELDS}
     if old.final_learning_rate > 0 and all(getattr(old, f) == getattr(config, f)
@@ -131,14 +141,20 @@ def resume_may_change(saved: dict, saved_total: int, config: DQNConfig, total: i
     return None
 
 
-def lr_resume_ignores(ckpt: Checkpoint, config: DQNConfig, total: int) -> dict[str, frozenset[str]] | None:
-    """``resume_may_change`` for a checkpoint.
+def resume_ignores(ckpt: Checkpoint, config: DQNConfig, total: int,
+                   curriculum: CurriculumConfig | None = None) -> dict[str, frozenset[str]]:
+    """Every config field a resume from ``ckpt`` may change: ``check_compatible``'s ``ignore``.
 
-    Reads its step and the --steps of the piece that wrote it (one saved without them ran to its end).
+    The learning-rate schedule (``resume_may_change``, with the --steps of the piece that wrote
+    the checkpoint; one saved without them ran to its end) and, given ``curriculum``, its mix
+    (``curriculum_resume_ignores``).
     """
     step = int(ckpt.counters["global_step"])
-    return resume_may_change(ckpt.configs.get("dqn", {}), int(ckpt.extra.get("total_steps", step)), config, total,
-                             step)
+    free = resume_may_change(ckpt.configs.get("dqn", {}), int(ckpt.extra.get("total_steps", step)), config, total,
+                             step) or {}
+    if curriculum is not None:
+        free |= curriculum_resume_ignores(ckpt.configs.get("curriculum", {}), curriculum, step) or {}
+    return free
 
 
 def warm_start_p(config: CurriculumConfig, step: int) -> float:
@@ -192,8 +208,7 @@ def curriculum_resume_ignores(saved: dict, config: CurriculumConfig, step: int) 
     Returns:
         ``{"curriculum": MIX_FIELDS}`` when the mixtures agree on every step so far, else None.
     """
-    known = {f.name for f in dataclasses.fields(CurriculumConfig)}
-    old = CurriculumConfig(**{k: v for k, v in saved.items() if k in known})
+    old = _saved(CurriculumConfig, saved)
     same = (old.mix_share, mix_begins(old)) == (config.mix_share, mix_begins(config))
     return {"curriculum": MIX_FIELDS} if same or min(mix_begins(old), mix_begins(config)) >= step else None
 
