@@ -116,6 +116,10 @@ class CurriculumConfig:
     """Warm-start: probability that the oracle pre-solves each goal item at step 0."""
     decay_steps: int = 5000
     """Env steps over which p decays to 0 (warm-start) or K grows to all goal items (goal-sim)."""
+    p_decay: Literal["linear", "geometric"] = "linear"
+    """Warm-start: p falls linearly, or by a constant factor per env step (Algorithm 1) to final_p."""
+    final_p: float = 0.05
+    """Warm-start, geometric decay: p at decay_steps, after which p is 0 (the original task)."""
     subgoal_instruction: Literal["subset", "full"] = "subset"
     """Goal-sim: the agent sees the sub-goal's instruction fields only (subset) or all (full)."""
     mix_share: float = 0.0
@@ -127,6 +131,9 @@ class CurriculumConfig:
         for name in ("initial_p", "mix_share"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"curriculum {name} must be within [0, 1], not {getattr(self, name)}")
+        if self.p_decay == "geometric" and not 0.0 < self.final_p <= self.initial_p:
+            raise ValueError(f"curriculum final_p must be within (0, initial_p={self.initial_p}] for the "
+                             f"geometric decay, not {self.final_p}")
         if self.mix_start < 0 or self.decay_steps < 0:
             raise ValueError("curriculum decay_steps and mix_start must be 0 or more")
 

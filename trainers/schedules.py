@@ -158,12 +158,20 @@ def resume_ignores(ckpt: Checkpoint, config: DQNConfig, total: int,
 
 
 def warm_start_p(config: CurriculumConfig, step: int) -> float:
-    """Warm-start probability p: ``initial_p`` decaying linearly to 0 over ``decay_steps``.
+    """Warm-start probability p at ``step``, 0 from ``decay_steps`` on.
 
     Paper section 4.3: "start p with a large number (such as 0.85) and gradually decay
-    towards 0.0 over a predefined number of steps".
+    towards 0.0 over a predefined number of steps". ``linear``: from ``initial_p`` straight
+    to 0. ``geometric``: Algorithm 1's "decrease p by a factor of d", counted per env step
+    rather than per episode so that p depends on the step alone (as every schedule here
+    does): ``p = initial_p * d**step`` with ``d`` chosen so that p is ``final_p`` at
+    ``decay_steps``; after that the episodes start from the original page.
     """
-    return linear_schedule(config.initial_p, 0.0, config.decay_steps, step)
+    if config.p_decay == "linear" or config.initial_p == 0:
+        return linear_schedule(config.initial_p, 0.0, config.decay_steps, step)
+    if step >= config.decay_steps:
+        return 0.0
+    return config.initial_p * (config.final_p / config.initial_p) ** (step / config.decay_steps)
 
 
 def goal_subset_size(config: CurriculumConfig, step: int, n_goal: int) -> int:

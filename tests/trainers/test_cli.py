@@ -59,6 +59,9 @@ def test_show_writes_a_screenshot(tmp_path):
         (("eval", "--task", "click-test", "--policy", "/no/such/file.pt"), "--policy must be"),
         (("train", "--task", "click-test", "--curriculum", "warm-start", "--curriculum-mix-share", "1.5", "--steps",
           "10", "--out", "/tmp/qweb-never-written"), "curriculum mix_share must be within [0, 1], not 1.5"),
+        (("train", "--task", "click-test", "--curriculum", "warm-start", "--curriculum-p-decay", "geometric",
+          "--curriculum-final-p", "0", "--steps", "10", "--out", "/tmp/qweb-never-written"),
+         "curriculum final_p must be within (0, initial_p=0.85]"),
     ],
 )
 def test_bad_input_gets_a_one_line_error(args, message):

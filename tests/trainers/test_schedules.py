@@ -31,6 +31,28 @@ def test_warm_start_p_decays_linearly_to_zero():
     assert all(a >= b for a, b in zip(ps, ps[1:], strict=False))
 
 
+def test_warm_start_p_decays_geometrically_then_drops_to_zero():
+    # Algorithm 1's "decrease p by a factor of d": the same ratio between any two steps equally far apart.
+    cfg = CurriculumConfig(kind="warm-start", initial_p=0.8, decay_steps=1000, p_decay="geometric", final_p=0.05)
+    ps = [warm_start_p(cfg, s) for s in range(0, 1000, 100)]
+    assert ps[0] == pytest.approx(0.8)
+    assert warm_start_p(cfg, 500) == pytest.approx(0.2)  # sqrt(0.8 * 0.05)
+    assert warm_start_p(cfg, 999) == pytest.approx(0.05, rel=0.01)
+    ratios = [b / a for a, b in zip(ps, ps[1:], strict=False)]
+    assert ratios == pytest.approx([(0.05 / 0.8) ** 0.1] * 9)
+    assert warm_start_p(cfg, 1000) == 0.0 and warm_start_p(cfg, 5000) == 0.0  # the original task from then on
+    # Its ramp spends more steps at a small p than the linear one does.
+    linear = dataclasses.replace(cfg, p_decay="linear")
+    assert sum(warm_start_p(cfg, s) < 0.2 for s in range(1000)) > 1.5 * sum(warm_start_p(linear, s) < 0.2 for s in range(1000))
+
+
+@pytest.mark.parametrize("final_p", [0.0, 0.9, -0.1])
+def test_geometric_decay_refuses_a_final_p_outside_its_range(final_p):
+    with pytest.raises(ValueError, match="final_p must be within"):
+        CurriculumConfig(kind="warm-start", initial_p=0.85, p_decay="geometric", final_p=final_p)
+    CurriculumConfig(kind="warm-start", initial_p=0.85, final_p=final_p)  # linear ignores it
+
+
 @pytest.mark.parametrize("n_goal", [1, 2, 3, 7])
 def test_goal_subset_grows_from_one_to_all(n_goal):
     cfg = CurriculumConfig(kind="goal-sim", decay_steps=900)
