@@ -43,6 +43,8 @@ class QWebConfig:
     """Tell the net which field's value each element holds (False: overlap word embeddings only, as in the paper)."""
     value_match_within: bool = False
     """With value_match, an element also holds a field whose words run inside its longer value (a menu label)."""
+    shallow_pairs: bool = False
+    """With shallow, Q_shallow(s, a_T | a_D) per (element, field) pair (False: per field only, equation 3)."""
 
     def __post_init__(self) -> None:
         """Reject sizes the network cannot use."""
@@ -71,7 +73,8 @@ class BatchInputs:
         reverse: (B * N,) flat index reversing each tree within its own length, padding kept
             last; the permutation is its own inverse.
         shallow_element: (B, N, 2S) shallow element features with sibling means, or None.
-        shallow_field: (B, F, 2S) shallow field features with sibling means, or None.
+        shallow_field: (B, F, 2S) shallow field features with sibling means ((B, N, F, 2S) per
+            element and field with ``shallow_pairs``), or None.
     """
 
     word_ids: torch.Tensor
@@ -185,7 +188,7 @@ class QWeb(nn.Module):
         rev = torch.where(pos < lengths, lengths - 1 - pos, pos)  # (B, N)
         # A flat index_select: gather with an expanded index is several times slower on CPU.
         reverse = (rev + torch.arange(b, device=dev)[:, None] * n).reshape(-1)  # (B * N,)
-        sh_el, sh_f = self._shallow_features(batch) if self.config.shallow else (None, None)
+        sh_el, sh_f = self._shallow_features(batch, self.config.shallow_pairs) if self.config.shallow else (None, None)
         return BatchInputs(
             word_ids=torch.cat([field_tokens[f_row, f_col], flat[e_row, e_col], batch.overlap_token]),
             field_rows=f_row, field_weights=1.0 / f_count[f_row].float(),
@@ -246,12 +249,16 @@ class QWeb(nn.Module):
         The shallow matrix holds word-level similarities of each (element, field) pair, with the
         mean over the element's siblings appended. Summed over fields it gives an element vector,
         summed over elements a field vector; each goes through FC + tanh, times a trainable scale.
+        With ``shallow_pairs`` the field head reads each (element, field) pair's own features
+        instead, so which field goes into which box can be told apart: equation 3's field
+        vector is the same for every element, and on book-flight-form its gate went to 0.99,
+        so a warm-started policy typed the same field into every box.
 
         Returns:
-            (B, N) Q_shallow(s, a_D) and (B, F) Q_shallow(s, a_T).
+            (B, N) Q_shallow(s, a_D) and (B, F) Q_shallow(s, a_T) ((B, N, F) with ``shallow_pairs``).
         """
         if inputs is None or inputs.shallow_element is None:
-            element_vec, field_vec = self._shallow_features(batch)
+            element_vec, field_vec = self._shallow_features(batch, self.config.shallow_pairs)
         else:
             element_vec, field_vec = inputs.shallow_element, inputs.shallow_field
         q_el = torch.tanh(self.shallow_element_fc(element_vec)).squeeze(-1)  # (B, N)
@@ -259,8 +266,12 @@ class QWeb(nn.Module):
         return q_el * self.shallow_element_scale, q_f * self.shallow_field_scale
 
     @staticmethod
-    def _shallow_features(batch: ObsBatch) -> tuple[torch.Tensor, torch.Tensor]:
-        """The shallow features summed over fields (B, N, 2S) and over elements (B, F, 2S), siblings appended."""
+    def _shallow_features(batch: ObsBatch, pairs: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
+        """The shallow features summed over fields (B, N, 2S) and over elements (B, F, 2S), siblings appended.
+
+        With ``pairs`` the second is per element and field, (B, N, F, 2S): the pair's own features
+        and their mean over the element's siblings.
+        """
         s = batch.shallow  # (B, N, F, S)
         b, n = batch.element_valid.shape
         own = torch.arange(n, device=s.device).expand(b, n)
@@ -272,12 +283,17 @@ class QWeb(nn.Module):
         flat_group = (group + torch.arange(b, device=s.device)[:, None] * 2 * n).reshape(-1)  # (B * N,)
         total = per_element.new_zeros(b * 2 * n, s.shape[3]).index_add(0, flat_group, per_element.reshape(b * n, -1))
         sib_element = (total.index_select(0, flat_group).reshape(b, n, -1) - per_element) * inv_sib[:, :, None]
+        element_vec = torch.cat([per_element, sib_element], -1)  # (B, N, 2S)
+        if pairs:
+            flat = s.reshape(b * n, -1)  # (B * N, F * S)
+            pair_total = flat.new_zeros(b * 2 * n, flat.shape[1]).index_add(0, flat_group, flat)
+            sib_pair = (pair_total.index_select(0, flat_group) - flat).reshape(s.shape) * inv_sib[:, :, None, None]
+            return element_vec, torch.cat([s, sib_pair], -1)  # (B, N, F, 2S)
         # Summed over elements, element i's features enter every sibling j's mean with weight
         # inv_sib[j]: coefficient sum_{j in group(i)} inv_sib[j] - inv_sib[i].
         group_inv = inv_sib.new_zeros(b, 2 * n).scatter_add(1, group, inv_sib)
         coef = group_inv.gather(1, group) - inv_sib  # (B, N)
         sib_field = torch.einsum("bn,bnfs->bfs", coef, s)  # (B, F, S)
-        element_vec = torch.cat([per_element, sib_element], -1)  # (B, N, 2S)
         field_vec = torch.cat([s.sum(1), sib_field], -1)  # (B, F, 2S)
         return element_vec, field_vec
 
@@ -312,7 +328,7 @@ class QWeb(nn.Module):
             sh_el, sh_f = self.shallow_q(batch, inputs)  # (B, N), (B, F)
             gu, gv = torch.sigmoid(self.gate_u), torch.sigmoid(self.gate_v)
             q_element = q_element * (1 - gu) + sh_el * gu  # equation 2
-            q_field = q_field * (1 - gv) + sh_f[:, None, :] * gv  # equation 3
+            q_field = q_field * (1 - gv) + (sh_f if sh_f.dim() == 3 else sh_f[:, None, :]) * gv  # equation 3
         em = batch.element_mask & batch.element_valid  # (B, N)
         can_type = em & batch.type_mask & batch.field_valid.any(1, keepdim=True)
         kind_mask = torch.stack([em, can_type], -1)  # (B, N, 2)

@@ -78,20 +78,34 @@ def cmd_eval(args: argparse.Namespace) -> int:
                 bar.update(1)
                 bar.set_postfix(success=f"{seen['wins'] / seen['episodes']:.2f}")
 
-            result = run_episodes(env, policy, args.episodes, args.seed, on_episode=tick)
+            warm = {"warm_start_p": args.warm_start_p} if args.warm_start_p else None
+            result = run_episodes(env, policy, args.episodes, args.seed, on_episode=tick, reset_options=warm)
     finally:
         env.close()
     if args.policy not in ("oracle", "random"):
         result["policy"] = str(args.policy)
+    if args.warm_start_p:
+        result["warm_start_p"] = args.warm_start_p
+        result["success_by_start"] = success_by_start(result["per_episode"])
     if args.json:
         print(json.dumps(result))
-    else:
-        print(
-            f"{result['task']}: policy {result['policy']}, {result['episodes']} episodes, "
-            f"success {result['success_rate']:.3f}, mean reward {result['mean_reward']:.3f}, "
-            f"mean steps {result['mean_steps']:.2f}"
-        )
+        return 0
+    print(
+        f"{result['task']}: policy {result['policy']}, {result['episodes']} episodes, "
+        f"success {result['success_rate']:.3f}, mean reward {result['mean_reward']:.3f}, "
+        f"mean steps {result['mean_steps']:.2f}"
+    )
+    for start, row in result.get("success_by_start", {}).items():
+        print(f"  goal items held at reset {float(start):.0%}: {row['episodes']} episodes, success {row['success_rate']:.3f}")
     return 0
+
+
+def success_by_start(rows: list[dict]) -> dict[str, dict]:
+    """Success of episodes grouped by the share of goal items that held at reset (``potential_start``)."""
+    groups: dict[float, list[bool]] = {}
+    for r in rows:
+        groups.setdefault(r["potential_start"], []).append(bool(r["success"]))
+    return {f"{k:.3f}": {"episodes": len(v), "success_rate": sum(v) / len(v)} for k, v in sorted(groups.items())}
 
 
 def cmd_show(args: argparse.Namespace) -> int:
@@ -124,6 +138,17 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return run_demo(args)
 
 
+def _probability(text: str) -> float:
+    """An argparse type: a float within [0, 1]."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be within [0, 1], not {value}")
+    return value
+
+
 def _add_task_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--task", help="task id (see `qweb tasks`)")
     p.add_argument("--form", help="a user form page (HTML) to run instead of a task; needs --spec")
@@ -149,6 +174,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--seed", type=int, default=0, help="episode i uses seed SEED+i")
     p.add_argument("--element-cap", type=int, default=100)
+    p.add_argument("--warm-start-p", type=_probability, default=0.0, metavar="P",
+                   help="start each episode warm-started: the oracle pre-solves each goal item with probability P "
+                   "(the warm-start curriculum); success is also given by the share held at reset")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_eval)
 

@@ -66,24 +66,36 @@ def run_episodes(
     episodes: int,
     seed: int,
     on_episode: Callable[[dict], None] | None = None,
+    reset_options: dict | None = None,
 ) -> dict:
     """Run ``episodes`` episodes, episode i on seed ``seed + i``.
+
+    Args:
+        env: the environment.
+        policy: what acts.
+        episodes: how many.
+        seed: the first episode's seed.
+        on_episode: called with each episode's row as it ends.
+        reset_options: ``env.reset`` options for every episode, such as
+            ``{"warm_start_p": 0.5}`` (episodes that start warm-started).
 
     Returns:
         ``{task, policy, episodes, success_rate, mean_reward, mean_steps, per_episode}``
         where ``per_episode`` rows are ``{seed, fields, success, reward, steps, truncated,
-        potential_max}``: ``truncated`` when the step limit ended it, ``potential_max`` the
-        largest share of goal items that held at once (``info["potential"]``, 0 when absent).
+        potential_start, potential_max}``: ``truncated`` when the step limit ended it,
+        ``potential_start`` the share of goal items that held at reset and ``potential_max``
+        the largest share that held at once (``info["potential"]``, 0 when absent).
     """
     rows = []
     for i in range(episodes):
         ep_seed = seed + i
         if hasattr(policy, "begin"):
             policy.begin(ep_seed)
-        obs, info = env.reset(seed=ep_seed)
+        obs, info = env.reset(seed=ep_seed, options=dict(reset_options) if reset_options else None)
         fields = {f["key"]: f["value"] for f in obs["fields"]}
         total, steps, done = 0.0, 0, False
-        truncated, reached = False, float(info.get("potential", 0.0))
+        start = float(info.get("potential", 0.0))
+        truncated, reached = False, start
         while not done:
             obs, reward, terminated, truncated, info = env.step(policy.act(env, obs, info))
             total += reward
@@ -91,7 +103,8 @@ def run_episodes(
             done = terminated or truncated
             reached = max(reached, float(info.get("potential", 0.0)))
         row = {"seed": ep_seed, "fields": fields, "success": bool(info["success"]), "reward": round(total, 6),
-               "steps": steps, "truncated": bool(truncated and not terminated), "potential_max": round(reached, 6)}
+               "steps": steps, "truncated": bool(truncated and not terminated), "potential_start": round(start, 6),
+               "potential_max": round(reached, 6)}
         rows.append(row)
         if on_episode is not None:
             on_episode(row)

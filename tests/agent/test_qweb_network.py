@@ -178,6 +178,61 @@ def test_shallow_q_matches_a_loop_reference_with_siblings() -> None:
     assert torch.allclose(q_f[0], ref_f * model.shallow_field_scale, atol=1e-5)
 
 
+def test_shallow_pairs_match_a_loop_reference_per_element_and_field() -> None:
+    # shallow_pairs: the field head reads each (element, field) cell and its siblings' mean of it.
+    torch.manual_seed(2)
+    config = dataclasses.replace(CONFIG, shallow_pairs=True)
+    model = QWeb(config)
+    obs = observation(
+        [("date", "12/04/2026"), ("to", "LA")],
+        [element(0, tag="div", leaf=0), element(1, 0, 1, tag="span", text="4"),
+         element(2, 0, 1, tag="span", text="LA"), element(3, 0, 1, tag="div", leaf=0),
+         element(4, 3, 2, tag="td", text="12"), element(5, 3, 2, tag="td", text="to LA"),
+         element(6, 3, 2, tag="td", text="2026"), element(7, 99, 1, tag="b", text="4")],
+    )
+    batch = batch_of(obs, login_form(), config=config)
+    with torch.no_grad():
+        q_el, q_f = model.shallow_q(batch)
+        s = batch.shallow[0]  # (N, F, S)
+        n = int(batch.element_valid[0].sum())
+        parent = batch.parent[0].tolist()
+        cells = []
+        for i in range(s.shape[0]):
+            sib = [j for j in range(n) if j != i and parent[j] >= 0 and parent[j] == parent[i]]
+            mean = s[sib].sum(0) / max(len(sib), 1) if i < n else torch.zeros_like(s[i])
+            cells.append(torch.cat([s[i], mean], -1))
+        matrix = torch.stack(cells)  # (N, F, 2S)
+        ref_f = torch.tanh(model.shallow_field_fc(matrix)).squeeze(-1)  # (N, F)
+        ref_el = torch.tanh(model.shallow_element_fc(matrix.sum(1))).squeeze(-1)
+        model.gate_v.fill_(40.0)  # equation 3 with the gate open: the field head is the shallow one
+        q = model(batch)
+    assert q_f.shape == (2, batch.shallow.shape[1], 2)
+    assert torch.allclose(q_f[0], ref_f * model.shallow_field_scale, atol=1e-5)
+    assert torch.allclose(q_el[0], ref_el * model.shallow_element_scale, atol=1e-5)  # element head unchanged
+    assert torch.allclose(q.q_field, q_f, atol=1e-5)
+
+
+@pytest.mark.parametrize("pairs", [False, True])
+def test_only_shallow_pairs_let_the_shallow_field_choice_depend_on_the_box(pairs: bool) -> None:
+    # Two boxes, each labelled by one field's key. With the gate open, equation 3's field Q is one
+    # vector for every element: both boxes get the same field. Per pair, each gets its own.
+    from agent.encoding import shallow_feature_index
+
+    obs = observation([("from", "Oslo"), ("to", "Rome")],
+                      [element(0, tag="form", leaf=0), element(1, 0, 1, tag="input", name="from"),
+                       element(2, 0, 1, tag="input", name="to")])
+    config = dataclasses.replace(CONFIG, shallow_pairs=pairs)
+    model = QWeb(config)
+    batch = batch_of(obs, config=config)
+    with torch.no_grad():
+        model.shallow_field_fc.weight.zero_()
+        model.shallow_field_fc.bias.zero_()
+        model.shallow_field_fc.weight[0, shallow_feature_index("key", "name", "exact")] = 3.0
+        model.gate_v.fill_(40.0)
+        best_field = model(batch).q_field[0, 1:].argmax(-1).tolist()  # boxes 1 and 2
+    assert best_field == ([0, 1] if pairs else [best_field[0]] * 2)
+
+
 @pytest.mark.parametrize("from_element", [True, False])
 def test_kind_q_reads_rows_of_m_and_optionally_the_element(from_element: bool) -> None:
     torch.manual_seed(0)

@@ -81,3 +81,18 @@ def test_corrupt_checkpoint_is_refused_in_one_line(tmp_path):
 def test_form_without_spec_is_refused():
     r = qweb("eval", "--form", "examples/forms/contact.html", "--episodes", "1")
     assert r.returncode == 2 and "--form and --spec go together" in r.stderr
+
+
+def test_eval_warm_started_episodes_report_success_by_start():
+    # p=1: the oracle has filled every field before the first step, so it only has to submit.
+    r = qweb("eval", "--task", "login-user", "--policy", "oracle", "--warm-start-p", "1", "--episodes", "3", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert [row["potential_start"] for row in out["per_episode"]] == [1.0, 1.0, 1.0]
+    assert out["mean_steps"] == 1 and out["success_rate"] == 1.0
+    assert out["warm_start_p"] == 1.0 and out["success_by_start"] == {"1.000": {"episodes": 3, "success_rate": 1.0}}
+    cold = json.loads(qweb("eval", "--task", "login-user", "--policy", "oracle", "--episodes", "3", "--json").stdout)
+    assert [row["potential_start"] for row in cold["per_episode"]] == [0.0, 0.0, 0.0] and cold["mean_steps"] > 1
+    assert "success_by_start" not in cold
+    bad = qweb("eval", "--task", "login-user", "--warm-start-p", "1.5")
+    assert bad.returncode == 2 and "--warm-start-p: must be within [0, 1], not 1.5" in bad.stderr
