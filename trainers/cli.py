@@ -7,6 +7,7 @@ import importlib
 import json
 import logging
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 from tqdm import tqdm
@@ -87,6 +88,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     if args.warm_start_p:
         result["warm_start_p"] = args.warm_start_p
         result["success_by_start"] = success_by_start(result["per_episode"])
+        result["success_by_missing"] = success_by(result["per_episode"], lambda r: ",".join(r["missing_start"]) or "none")
     if args.json:
         print(json.dumps(result))
         return 0
@@ -97,15 +99,22 @@ def cmd_eval(args: argparse.Namespace) -> int:
     )
     for start, row in result.get("success_by_start", {}).items():
         print(f"  goal items held at reset {float(start):.0%}: {row['episodes']} episodes, success {row['success_rate']:.3f}")
+    for missing, row in result.get("success_by_missing", {}).items():
+        print(f"  missing at reset {missing}: {row['episodes']} episodes, success {row['success_rate']:.3f}")
     return 0
 
 
-def success_by_start(rows: list[dict]) -> dict[str, dict]:
-    """Success of episodes grouped by the share of goal items that held at reset (``potential_start``)."""
-    groups: dict[float, list[bool]] = {}
+def success_by(rows: list[dict], key: Callable[[dict], str]) -> dict[str, dict]:
+    """Episodes and success rate of the rows grouped by ``key(row)``, in key order."""
+    groups: dict[str, list[bool]] = {}
     for r in rows:
-        groups.setdefault(r["potential_start"], []).append(bool(r["success"]))
-    return {f"{k:.3f}": {"episodes": len(v), "success_rate": sum(v) / len(v)} for k, v in sorted(groups.items())}
+        groups.setdefault(key(r), []).append(bool(r["success"]))
+    return {k: {"episodes": len(v), "success_rate": sum(v) / len(v)} for k, v in sorted(groups.items())}
+
+
+def success_by_start(rows: list[dict]) -> dict[str, dict]:
+    """Success grouped by the share of goal items that held at reset (``potential_start``, 3 decimals)."""
+    return success_by(rows, lambda r: f"{r['potential_start']:.3f}")
 
 
 def cmd_show(args: argparse.Namespace) -> int:

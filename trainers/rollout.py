@@ -60,6 +60,12 @@ class RandomPolicy:
         }
 
 
+def _missing_items(info: dict) -> list[str]:
+    """The goal items that do not hold (by name, else field, else selector), from a step's info."""
+    goal, held = info.get("goal") or [], info.get("satisfied") or []
+    return [str(g.get("name") or g.get("field") or g.get("selector")) for g, ok in zip(goal, held, strict=False) if not ok]
+
+
 def run_episodes(
     env: Any,
     policy: Policy,
@@ -84,7 +90,8 @@ def run_episodes(
         where ``per_episode`` rows are ``{seed, fields, success, reward, steps, truncated,
         potential_start, potential_max}``: ``truncated`` when the step limit ended it,
         ``potential_start`` the share of goal items that held at reset and ``potential_max``
-        the largest share that held at once (``info["potential"]``, 0 when absent).
+        the largest share that held at once (``info["potential"]``, 0 when absent). With
+        ``reset_options``, rows also name the goal items ``missing_start`` at reset.
     """
     rows = []
     for i in range(episodes):
@@ -95,6 +102,7 @@ def run_episodes(
         fields = {f["key"]: f["value"] for f in obs["fields"]}
         total, steps, done = 0.0, 0, False
         start = float(info.get("potential", 0.0))
+        missing = _missing_items(info)
         truncated, reached = False, start
         while not done:
             obs, reward, terminated, truncated, info = env.step(policy.act(env, obs, info))
@@ -105,6 +113,8 @@ def run_episodes(
         row = {"seed": ep_seed, "fields": fields, "success": bool(info["success"]), "reward": round(total, 6),
                "steps": steps, "truncated": bool(truncated and not terminated), "potential_start": round(start, 6),
                "potential_max": round(reached, 6)}
+        if reset_options:
+            row["missing_start"] = missing
         rows.append(row)
         if on_episode is not None:
             on_episode(row)

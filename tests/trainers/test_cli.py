@@ -91,6 +91,13 @@ def test_eval_warm_started_episodes_report_success_by_start():
     assert [row["potential_start"] for row in out["per_episode"]] == [1.0, 1.0, 1.0]
     assert out["mean_steps"] == 1 and out["success_rate"] == 1.0
     assert out["warm_start_p"] == 1.0 and out["success_by_start"] == {"1.000": {"episodes": 3, "success_rate": 1.0}}
+    assert out["success_by_missing"] == {"none": {"episodes": 3, "success_rate": 1.0}}
+    half = json.loads(qweb("eval", "--task", "login-user", "--policy", "random", "--warm-start-p", "0.5",
+                           "--episodes", "12", "--json").stdout)
+    for row in half["per_episode"]:  # what is missing is what the start lacked
+        assert set(row["missing_start"]) <= {"username", "password"}
+        assert row["potential_start"] == pytest.approx(1 - len(row["missing_start"]) / 2)
+    assert len({tuple(r["missing_start"]) for r in half["per_episode"]}) > 1
     cold = json.loads(qweb("eval", "--task", "login-user", "--policy", "oracle", "--episodes", "3", "--json").stdout)
     assert [row["potential_start"] for row in cold["per_episode"]] == [0.0, 0.0, 0.0] and cold["mean_steps"] > 1
     assert "success_by_start" not in cold
