@@ -70,6 +70,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
     policy = make_policy(args.policy, avoid_loops=args.avoid_loops)
     env = _make_env(args.task, args.form, args.spec, element_cap=args.element_cap)
     try:
+        if args.warm_start_p:
+            _check_warm_start(env, args.seed)
         with tqdm(total=args.episodes, desc=f"eval {env.unwrapped.task.name}", unit="ep", disable=None, file=sys.stderr) as bar:
             seen = {"episodes": 0, "wins": 0}
 
@@ -102,6 +104,14 @@ def cmd_eval(args: argparse.Namespace) -> int:
     for missing, row in result.get("success_by_missing", {}).items():
         print(f"  missing at reset {missing}: {row['episodes']} episodes, success {row['success_rate']:.3f}")
     return 0
+
+
+def _check_warm_start(env, seed: int) -> None:  # noqa: ANN001 - a QWebEnv
+    """Refuse ``--warm-start-p`` for a task whose oracle has nothing to pre-solve (no goal items)."""
+    _, info = env.reset(seed=seed)
+    if not any(not g.get("terminal") for g in info.get("goal") or []):
+        raise ValueError(f"--warm-start-p needs goal items for the oracle to pre-solve, and {env.unwrapped.task.name} "
+                         "has none (official MiniWoB++ pages have no oracle)")
 
 
 def success_by(rows: list[dict], key: Callable[[dict], str]) -> dict[str, dict]:

@@ -103,3 +103,10 @@ def test_eval_warm_started_episodes_report_success_by_start():
     assert "success_by_start" not in cold
     bad = qweb("eval", "--task", "login-user", "--warm-start-p", "1.5")
     assert bad.returncode == 2 and "--warm-start-p: must be within [0, 1], not 1.5" in bad.stderr
+
+
+def test_eval_warm_start_is_refused_where_no_oracle_can_pre_solve():
+    pytest.importorskip("miniwob")
+    r = qweb("eval", "--task", "miniwob:click-button", "--policy", "random", "--warm-start-p", "0.5", "--episodes", "2")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1
+    assert "--warm-start-p needs goal items" in r.stderr and "miniwob:click-button has none" in r.stderr
