@@ -32,7 +32,8 @@ def test_eval_json_is_reproducible_and_complete():
     assert a["per_episode"] == b["per_episode"]
     assert [row["seed"] for row in a["per_episode"]] == [7, 8, 9, 10, 11]
     assert set(a) >= {"task", "policy", "episodes", "success_rate", "mean_reward", "mean_steps", "per_episode"}
-    assert set(a["per_episode"][0]) == {"seed", "fields", "success", "reward", "steps", "truncated", "potential_max"}
+    assert set(a["per_episode"][0]) == {"seed", "fields", "success", "reward", "steps", "truncated", "potential_start",
+                                       "potential_max"}
     assert set(a["per_episode"][0]["fields"]) == {"username", "password"}
 
 
