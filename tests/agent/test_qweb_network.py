@@ -148,30 +148,39 @@ def test_shallow_q_prefers_the_matching_cell_after_a_step_towards_it() -> None:
     assert q_el[0].tolist() == pytest.approx([0.0, 0.0, float(torch.tanh(torch.tensor(1.0)))])
 
 
-def test_shallow_q_matches_a_loop_reference_with_siblings() -> None:
-    # Section 4.1 appends the siblings' shallow encodings; check the vectorised sibling means
-    # against a plain loop over the tree.
-    torch.manual_seed(1)
-    model = QWeb(CONFIG)
-    obs = observation(
+def sibling_tree() -> dict:
+    """Two fields over a tree with two sibling groups and an orphan (parent 99 is not in it)."""
+    return observation(
         [("date", "12/04/2026"), ("to", "LA")],
         [element(0, tag="div", leaf=0), element(1, 0, 1, tag="span", text="4"),
          element(2, 0, 1, tag="span", text="LA"), element(3, 0, 1, tag="div", leaf=0),
          element(4, 3, 2, tag="td", text="12"), element(5, 3, 2, tag="td", text="to LA"),
          element(6, 3, 2, tag="td", text="2026"), element(7, 99, 1, tag="b", text="4")],
     )
-    batch = batch_of(obs, login_form())
+
+
+def loop_shallow_matrix(batch, row: int = 0) -> torch.Tensor:  # noqa: ANN001 - an ObsBatch
+    """(N, F, 2S): each (element, field) cell's shallow features and their mean over its siblings, by a plain loop."""
+    s = batch.shallow[row]  # (N, F, S)
+    n = int(batch.element_valid[row].sum())
+    parent = batch.parent[row].tolist()
+    cells = []
+    for i in range(s.shape[0]):
+        sib = [j for j in range(n) if j != i and parent[j] >= 0 and parent[j] == parent[i]]
+        mean = s[sib].sum(0) / max(len(sib), 1) if i < n else torch.zeros_like(s[i])
+        cells.append(torch.cat([s[i], mean], -1))
+    return torch.stack(cells)
+
+
+def test_shallow_q_matches_a_loop_reference_with_siblings() -> None:
+    # Section 4.1 appends the siblings' shallow encodings; check the vectorised sibling means
+    # against a plain loop over the tree.
+    torch.manual_seed(1)
+    model = QWeb(CONFIG)
+    batch = batch_of(sibling_tree(), login_form())
     with torch.no_grad():
         q_el, q_f = model.shallow_q(batch)
-        s = batch.shallow[0]  # (N, F, S)
-        n = int(batch.element_valid[0].sum())
-        parent = batch.parent[0].tolist()
-        rows = []
-        for i in range(s.shape[0]):
-            sib = [j for j in range(n) if j != i and parent[j] >= 0 and parent[j] == parent[i]]
-            mean = s[sib].sum(0) / max(len(sib), 1) if i < n else torch.zeros_like(s[i])
-            rows.append(torch.cat([s[i], mean], -1))
-        matrix = torch.stack(rows)  # (N, F, 2S)
+        matrix = loop_shallow_matrix(batch)  # (N, F, 2S)
         ref_el = torch.tanh(model.shallow_element_fc(matrix.sum(1))).squeeze(-1)
         ref_f = torch.tanh(model.shallow_field_fc(matrix.sum(0))).squeeze(-1)
     assert torch.allclose(q_el[0], ref_el * model.shallow_element_scale, atol=1e-5)
@@ -183,25 +192,10 @@ def test_shallow_pairs_match_a_loop_reference_per_element_and_field() -> None:
     torch.manual_seed(2)
     config = dataclasses.replace(CONFIG, shallow_pairs=True)
     model = QWeb(config)
-    obs = observation(
-        [("date", "12/04/2026"), ("to", "LA")],
-        [element(0, tag="div", leaf=0), element(1, 0, 1, tag="span", text="4"),
-         element(2, 0, 1, tag="span", text="LA"), element(3, 0, 1, tag="div", leaf=0),
-         element(4, 3, 2, tag="td", text="12"), element(5, 3, 2, tag="td", text="to LA"),
-         element(6, 3, 2, tag="td", text="2026"), element(7, 99, 1, tag="b", text="4")],
-    )
-    batch = batch_of(obs, login_form(), config=config)
+    batch = batch_of(sibling_tree(), login_form(), config=config)
     with torch.no_grad():
         q_el, q_f = model.shallow_q(batch)
-        s = batch.shallow[0]  # (N, F, S)
-        n = int(batch.element_valid[0].sum())
-        parent = batch.parent[0].tolist()
-        cells = []
-        for i in range(s.shape[0]):
-            sib = [j for j in range(n) if j != i and parent[j] >= 0 and parent[j] == parent[i]]
-            mean = s[sib].sum(0) / max(len(sib), 1) if i < n else torch.zeros_like(s[i])
-            cells.append(torch.cat([s[i], mean], -1))
-        matrix = torch.stack(cells)  # (N, F, 2S)
+        matrix = loop_shallow_matrix(batch)  # (N, F, 2S)
         ref_f = torch.tanh(model.shallow_field_fc(matrix)).squeeze(-1)  # (N, F)
         ref_el = torch.tanh(model.shallow_element_fc(matrix.sum(1))).squeeze(-1)
         model.gate_v.fill_(40.0)  # equation 3 with the gate open: the field head is the shallow one
