@@ -328,7 +328,8 @@ class QWeb(nn.Module):
             sh_el, sh_f = self.shallow_q(batch, inputs)  # (B, N), (B, F)
             gu, gv = torch.sigmoid(self.gate_u), torch.sigmoid(self.gate_v)
             q_element = q_element * (1 - gu) + sh_el * gu  # equation 2
-            q_field = q_field * (1 - gv) + (sh_f if sh_f.dim() == 3 else sh_f[:, None, :]) * gv  # equation 3
+            sh_f = sh_f if self.config.shallow_pairs else sh_f[:, None, :]  # (B, N, F) or (B, 1, F)
+            q_field = q_field * (1 - gv) + sh_f * gv  # equation 3
         em = batch.element_mask & batch.element_valid  # (B, N)
         can_type = em & batch.type_mask & batch.field_valid.any(1, keepdim=True)
         kind_mask = torch.stack([em, can_type], -1)  # (B, N, 2)

@@ -89,8 +89,9 @@ def cmd_eval(args: argparse.Namespace) -> int:
         result["policy"] = str(args.policy)
     if args.warm_start_p:
         result["warm_start_p"] = args.warm_start_p
-        result["success_by_start"] = success_by_start(result["per_episode"])
-        result["success_by_missing"] = success_by(result["per_episode"], lambda r: ",".join(r["missing_start"]) or "none")
+        rows = result["per_episode"]
+        result["success_by_start"] = success_by(rows, lambda r: f"{r['potential_start']:.3f}")
+        result["success_by_missing"] = success_by(rows, lambda r: ",".join(r["missing_start"]) or "none")
     if args.json:
         print(json.dumps(result))
         return 0
@@ -120,11 +121,6 @@ def success_by(rows: list[dict], key: Callable[[dict], str]) -> dict[str, dict]:
     for r in rows:
         groups.setdefault(key(r), []).append(bool(r["success"]))
     return {k: {"episodes": len(v), "success_rate": sum(v) / len(v)} for k, v in sorted(groups.items())}
-
-
-def success_by_start(rows: list[dict]) -> dict[str, dict]:
-    """Success grouped by the share of goal items that held at reset (``potential_start``, 3 decimals)."""
-    return success_by(rows, lambda r: f"{r['potential_start']:.3f}")
 
 
 def cmd_show(args: argparse.Namespace) -> int:
