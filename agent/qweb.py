@@ -45,6 +45,8 @@ class QWebConfig:
     """With value_match, an element also holds a field whose words run inside its longer value (a menu label)."""
     shallow_pairs: bool = False
     """With shallow, Q_shallow(s, a_T | a_D) per (element, field) pair (False: per field only, equation 3)."""
+    shallow_context: int = 0
+    """With shallow, Q_shallow(s, a_D) also reads this many ReLU units max-pooled over the other elements (0: off)."""
 
     def __post_init__(self) -> None:
         """Reject sizes the network cannot use."""
@@ -53,6 +55,8 @@ class QWebConfig:
         if min(self.vocab_size, self.embedding_dim, self.max_fields, self.attr_tokens,
                self.field_tokens) < 1 or self.vocab_size < 2:
             raise ValueError(f"sizes must be positive: {self}")
+        if self.shallow_context < 0:
+            raise ValueError(f"shallow_context must be 0 or more, got {self.shallow_context}")
 
 
 @dataclass
@@ -160,7 +164,15 @@ class QWeb(nn.Module):
         # from a button (click); kind_from_element adds the element encoding to this FC.
         self.kind_q_fc = nn.Linear(mf + (h if config.kind_from_element else 0), 2)
         if config.shallow:
-            self.shallow_element_fc = nn.Linear(2 * N_SHALLOW, 1)
+            k = config.shallow_context
+            if k:
+                # Equation 2 scores each element on its own, so "the last of the user's posts is
+                # still unliked" cannot lower Submit's score; with it, Submit's Q rose with the
+                # share of the goal done. The element head also reads, per unit, the most any
+                # other element shows of it (a leave-one-out max), and the element's flags:
+                # Submit's own shallow features are zero, as a text span's are.
+                self.shallow_context_fc = nn.Linear(2 * N_SHALLOW, k)
+            self.shallow_element_fc = nn.Linear(2 * N_SHALLOW + (k + N_FLAGS if k else 0), 1)
             self.shallow_field_fc = nn.Linear(2 * N_SHALLOW, 1)
             self.shallow_element_scale = nn.Parameter(torch.ones(()))
             self.shallow_field_scale = nn.Parameter(torch.ones(()))
@@ -261,9 +273,26 @@ class QWeb(nn.Module):
             element_vec, field_vec = self._shallow_features(batch, self.config.shallow_pairs)
         else:
             element_vec, field_vec = inputs.shallow_element, inputs.shallow_field
+        if self.config.shallow_context:
+            element_vec = torch.cat([element_vec, self._others_max(element_vec, batch.element_valid),
+                                     batch.element_flags], -1)  # (B, N, 2S + k + N_FLAGS)
         q_el = torch.tanh(self.shallow_element_fc(element_vec)).squeeze(-1)  # (B, N)
         q_f = torch.tanh(self.shallow_field_fc(field_vec)).squeeze(-1)  # (B, F)
         return q_el * self.shallow_element_scale, q_f * self.shallow_field_scale
+
+    def _others_max(self, element_vec: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
+        """Per element and context unit, the largest value any other valid element has -> (B, N, k).
+
+        The units are ReLUs, so 0 stands for padding and for an element with no others.
+        """
+        z = F.relu(self.shallow_context_fc(element_vec)) * valid[..., None].to(element_vec.dtype)  # (B, N, k)
+        n = z.shape[1]
+        if n < 2:
+            return torch.zeros_like(z)
+        top = z.topk(2, dim=1)  # values and indices (B, 2, k)
+        first, second = top.values[:, :1], top.values[:, 1:2]  # (B, 1, k) each
+        is_top = torch.arange(n, device=z.device)[None, :, None] == top.indices[:, :1]  # (B, N, k)
+        return torch.where(is_top, second, first)
 
     @staticmethod
     def _shallow_features(batch: ObsBatch, pairs: bool = False) -> tuple[torch.Tensor, torch.Tensor]:

@@ -10,6 +10,7 @@ import torch
 from qweb_obs import element, login_form, observation
 
 from agent import QWeb, QWebConfig, Vocabulary, collate, encode_observation
+from agent.encoding import N_FLAGS
 
 CONFIG = QWebConfig(vocab_size=1000, shallow=True)
 
@@ -225,6 +226,64 @@ def test_only_shallow_pairs_let_the_shallow_field_choice_depend_on_the_box(pairs
         model.gate_v.fill_(40.0)
         best_field = model(batch).q_field[0, 1:].argmax(-1).tolist()  # boxes 1 and 2
     assert best_field == ([0, 1] if pairs else [best_field[0]] * 2)
+
+
+def test_shallow_context_matches_a_loop_reference_and_ignores_padding() -> None:
+    # shallow_context: each element's shallow Q also reads, per ReLU unit, the most any other
+    # element of its own page shows of it, and its flags.
+    torch.manual_seed(3)
+    config = dataclasses.replace(CONFIG, shallow_context=4)
+    model = QWeb(config)
+    batch = batch_of(sibling_tree(), login_form(), config=config)
+    with torch.no_grad():
+        q_el, _ = model.shallow_q(batch)
+        alone, _ = model.shallow_q(batch_of(login_form(), config=config))
+        for row in range(2):
+            n = int(batch.element_valid[row].sum())
+            vec = loop_shallow_matrix(batch, row).sum(1)[:n]  # (n, 2S)
+            z = torch.relu(model.shallow_context_fc(vec))  # (n, k)
+            others = torch.stack([z[[j for j in range(n) if j != i]].max(0).values for i in range(n)])
+            x = torch.cat([vec, others, batch.element_flags[row, :n]], -1)
+            ref = torch.tanh(model.shallow_element_fc(x)).squeeze(-1) * model.shallow_element_scale
+            assert torch.allclose(q_el[row, :n], ref, atol=1e-5)
+    assert torch.allclose(alone[0], q_el[1, :alone.shape[1]], atol=1e-5)
+
+
+@pytest.mark.parametrize("context", [0, 2])
+def test_only_shallow_context_lets_submit_see_a_button_still_to_press(context: int) -> None:
+    # social-media-all's trap: Submit's own features are the same whether the Like button is
+    # still off (label "Like", matching the instruction) or on ("Liked"). Equation 2 gives Submit
+    # the same shallow Q in both states; the pooled context can make it lower while one is left.
+    from agent.encoding import shallow_feature_index
+
+    def page(label: str) -> dict:
+        return observation([("button", "like")],
+                           [element(0, tag="div", leaf=0), element(1, 0, 1, tag="div", leaf=0),
+                            element(2, 1, 2, tag="button", text=label),
+                            element(3, 0, 1, tag="button", text="Submit")])
+
+    config = dataclasses.replace(CONFIG, shallow_context=context)
+    model = QWeb(config)
+    with torch.no_grad():
+        for p in (model.shallow_element_fc.weight, model.shallow_element_fc.bias):
+            p.zero_()
+        if context:
+            model.shallow_context_fc.weight.zero_()
+            model.shallow_context_fc.bias.zero_()
+            model.shallow_context_fc.weight[0, shallow_feature_index("value", "text", "exact")] = 1.0
+            model.shallow_element_fc.weight[0, -context - N_FLAGS] = -2.0  # unit 0 of the context
+        model.shallow_element_fc.bias.fill_(0.5)
+        submit = [model.shallow_q(batch_of(page(label), config=config))[0][0, 3].item()
+                  for label in ("Like", "Liked")]
+    if context:
+        assert submit[0] < submit[1] - 0.5  # one still to press: Submit is worth less
+    else:
+        assert submit[0] == pytest.approx(submit[1])
+
+
+def test_shallow_context_refuses_a_negative_width() -> None:
+    with pytest.raises(ValueError, match="shallow_context"):
+        QWebConfig(shallow=True, shallow_context=-1)
 
 
 @pytest.mark.parametrize("from_element", [True, False])
