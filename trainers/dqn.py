@@ -264,6 +264,16 @@ class Trainer:
         # element to draw sub-goals from: its own end (trainers.schedules.curriculum_options).
         self.goal_end = not any(g.get("terminal") for g in goal)
 
+    def _check_curriculum(self, goal: list[dict]) -> None:
+        """Refuse a curriculum on a page with nothing for the oracle to pre-solve or simulate.
+
+        Its only goal item is the final click (click-button), or it has none (official pages):
+        every episode would be the plain task, and the run would say nothing of it.
+        """
+        if self.curriculum.kind != "none" and not any(not g.get("terminal") for g in goal):
+            raise ValueError(f"--curriculum {self.curriculum.kind} needs goal items the oracle can solve before "
+                             f"the end, and {self.task} has none; train it with --curriculum none")
+
     def _curriculum_plan(self) -> tuple[dict, float]:
         """Reset options and level of the next training episode (trainers.schedules.curriculum_options)."""
         return curriculum_options(self.curriculum, self.global_step, self.n_goal, self.np_rng, end=self.goal_end)
@@ -338,6 +348,7 @@ class Trainer:
             with self.timers.time("env"):
                 probe = envs.reset(every, [train_seed(dqn.seed, self.episodes + i) for i in every], None)
             self._read_goal(probe[0][1]["goal"])
+            self._check_curriculum(probe[0][1]["goal"])
             next_eval = self._next_multiple(dqn.eval_interval)
             next_ckpt = self._next_multiple(dqn.checkpoint_interval)
             episodes: list[Episode | None] = [None] * n

@@ -111,3 +111,13 @@ def test_eval_warm_start_is_refused_where_no_oracle_can_pre_solve():
     r = qweb("eval", "--task", "miniwob:click-button", "--policy", "random", "--warm-start-p", "0.5", "--episodes", "2")
     assert r.returncode == 2 and r.stderr.count("\n") == 1
     assert "--warm-start-p needs goal items" in r.stderr and "miniwob:click-button has none" in r.stderr
+
+
+@pytest.mark.parametrize("kind", ["warm-start", "goal-sim"])
+def test_train_refuses_a_curriculum_where_the_oracle_has_nothing_to_solve(tmp_path, kind):
+    # click-test's only goal item is its final click: every episode would be the plain task.
+    out = tmp_path / "run"
+    r = qweb("train", "--task", "click-test", "--curriculum", kind, "--steps", "10", "--out", str(out))
+    assert r.returncode == 2 and r.stderr.count("\n") == 1
+    assert f"--curriculum {kind} needs goal items" in r.stderr and "click-test has none" in r.stderr
+    assert not (out / "checkpoint.pt").exists()
