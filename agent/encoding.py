@@ -26,6 +26,11 @@ FLAGS = ("checked", "selected", "focused", "visible", "leaf")
 """Element state flags copied from the observation."""
 N_FLAGS = len(FLAGS) + 2
 """Flag features per element: ``FLAGS`` then "interactive" and "takes text"."""
+
+
+def flag_count(config: QWebConfig) -> int:
+    """Flag features per element under ``config``: N_FLAGS, then "acted" with ``config.acted_flag``."""
+    return N_FLAGS + int(config.acted_flag)
 INTERACTIVE_TAGS = frozenset({"button", "a", "input", "select", "textarea", "label"})
 TEXT_INPUT_TYPES = frozenset(
     {"", "text", "password", "email", "search", "tel", "url", "number",
@@ -66,7 +71,7 @@ class EncodedObs:
     Attributes:
         refs: element refs, index-aligned with the tree.
         element_tokens: (N, A, T) token ids of each attribute, 0-padded.
-        element_flags: (N, N_FLAGS) uint8 state flags.
+        element_flags: (N, flag_count(config)) uint8 state flags.
         parent: (N,) index of the parent element in the tree, -1 for none.
         key_tokens: (F, T) token ids of each field key.
         value_tokens: (F, T) token ids of each field value.
@@ -122,7 +127,7 @@ class ObsBatch:
 
     Attributes:
         element_tokens: (B, N, A, T) long token ids.
-        element_flags: (B, N, N_FLAGS) float flags.
+        element_flags: (B, N, flag_count(config)) float flags.
         element_valid: (B, N) bool, not padding.
         parent: (B, N) long parent index, -1 for none.
         key_tokens: (B, F, T) long.
@@ -263,7 +268,7 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
     elements = obs["elements"]
     n_el = len(elements)
     tokens = np.zeros((n_el, len(ATTRIBUTES), n_tok), dtype=id_dtype)
-    flags = np.zeros((n_el, N_FLAGS), dtype=np.uint8)
+    flags = np.zeros((n_el, flag_count(config)), dtype=np.uint8)
     allowed = np.zeros(n_el, dtype=bool)
     typeable = np.zeros(n_el, dtype=bool)
     value_field = np.full(n_el, -1, dtype=np.int8)
@@ -273,7 +278,8 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
     parent = np.array([index_of.get(int(el["parent"]), -1) for el in elements], dtype=np.int16)
     for i, el in enumerate(elements):
         interactive, text_like = str(el.get("tag", "")) in INTERACTIVE_TAGS, takes_text(el)
-        flags[i] = [int(bool(el.get(k, 0))) for k in FLAGS] + [interactive, text_like]
+        flags[i] = [int(bool(el.get(k, 0))) for k in FLAGS] + [interactive, text_like] + (
+            [int(bool(el.get("acted", 0)))] if config.acted_flag else [])
         allowed[i] = bool(el.get("visible", 1)) and (bool(el.get("leaf", 0)) or interactive)
         typeable[i] = text_like
         attributes = [tokenize(str(el.get(name, ""))) for name in ATTRIBUTES]

@@ -12,7 +12,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from agent.encoding import N_FLAGS, N_SHALLOW, ObsBatch
+from agent.encoding import N_SHALLOW, ObsBatch, flag_count
 
 
 @dataclass(frozen=True)
@@ -45,6 +45,8 @@ class QWebConfig:
     """With value_match, an element also holds a field whose words run inside its longer value (a menu label)."""
     shallow_pairs: bool = False
     """With shallow, Q_shallow(s, a_T | a_D) per (element, field) pair (False: per field only, equation 3)."""
+    acted_flag: bool = False
+    """Each element also carries whether this episode's actions clicked or typed into it (False: the page only)."""
     shallow_context: int = 0
     """With shallow, Q_shallow(s, a_D) also reads this many ReLU units max-pooled over the other elements (0: off)."""
 
@@ -153,7 +155,10 @@ class QWeb(nn.Module):
         # time), so the embedding of its overlap is noise and a filled box looks like an empty
         # one. One "holds a field's value" flag into the biLSTM and one learned weight on the
         # matching entry of M give that fact a word-independent signal.
-        n_in = 2 * d + N_FLAGS + int(config.value_match)
+        # acted_flag: the network sees only the current page, so on click-tab "Tab 2 is shown"
+        # reads the same whether Tab 1 was already searched or not; which elements this
+        # episode's actions touched makes that state whole.
+        n_in = 2 * d + flag_count(config) + int(config.value_match)
         self.lstm_forward = nn.LSTM(n_in, h // 2, batch_first=True)
         self.lstm_backward = nn.LSTM(n_in, h // 2, batch_first=True)
         if config.value_match:
@@ -172,7 +177,7 @@ class QWeb(nn.Module):
                 # other element shows of it (a leave-one-out max), and the element's flags:
                 # Submit's own shallow features are zero, as a text span's are.
                 self.shallow_context_fc = nn.Linear(2 * N_SHALLOW, k)
-            self.shallow_element_fc = nn.Linear(2 * N_SHALLOW + (k + N_FLAGS if k else 0), 1)
+            self.shallow_element_fc = nn.Linear(2 * N_SHALLOW + (k + flag_count(config) if k else 0), 1)
             self.shallow_field_fc = nn.Linear(2 * N_SHALLOW, 1)
             self.shallow_element_scale = nn.Parameter(torch.ones(()))
             self.shallow_field_scale = nn.Parameter(torch.ones(()))
@@ -246,7 +251,7 @@ class QWeb(nn.Module):
         parts = [cond, words.elements, batch.element_flags]
         if self.config.value_match:
             parts.append((batch.value_field >= 0).float()[..., None])  # (B, N, 1)
-        x = torch.cat(parts, -1)  # (B, N, 2d + N_FLAGS [+ 1])
+        x = torch.cat(parts, -1)  # (B, N, 2d + flags [+ 1])
         # Linearised tree in document pre-order (section 4.1, "Encoding DOM Trees").
         fwd, _ = self.lstm_forward(x)  # (B, N, h / 2); padding comes last, so never read
         x_rev = x.reshape(b * n, -1).index_select(0, inputs.reverse).reshape(b, n, -1)
@@ -275,7 +280,7 @@ class QWeb(nn.Module):
             element_vec, field_vec = inputs.shallow_element, inputs.shallow_field
         if self.config.shallow_context:
             element_vec = torch.cat([element_vec, self._others_max(element_vec, batch.element_valid),
-                                     batch.element_flags], -1)  # (B, N, 2S + k + N_FLAGS)
+                                     batch.element_flags], -1)  # (B, N, 2S + k + flags)
         q_el = torch.tanh(self.shallow_element_fc(element_vec)).squeeze(-1)  # (B, N)
         q_f = torch.tanh(self.shallow_field_fc(field_vec)).squeeze(-1)  # (B, F)
         return q_el * self.shallow_element_scale, q_f * self.shallow_field_scale

@@ -76,11 +76,12 @@ def main() -> None:
     out = Path(args.out)
     out.mkdir(exist_ok=True)
     store = out / "qweb_tasks.json"
-    rows = json.loads(store.read_text())["rows"] if store.exists() else []
     for item in args.tasks:
         task, steps, *rest = item.split(":")
         extra = rest[0].split(",") if rest else []
         row = run_row(task, int(steps), extra, Path(args.runs))
+        # Read the table again: another run writing into the same --out may have added rows meanwhile.
+        rows = json.loads(store.read_text())["rows"] if store.exists() else []
         rows = [r for r in rows if not (r["task"] == task and r["extra"] == row["extra"])] + [row]
         store.write_text(json.dumps({"machine": machine(), "rows": rows}, indent=1) + "\n")
         write_table(rows, out)

@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 ELEMENT_TEXT_KEYS = ("tag", "text", "value", "id", "class", "name", "type", "placeholder", "aria_label")
-ELEMENT_FLAG_KEYS = ("checked", "selected", "focused", "visible", "leaf")
+ELEMENT_FLAG_KEYS = ("checked", "selected", "focused", "visible", "leaf", "acted")
 MAX_TEXT = 1000
 
 

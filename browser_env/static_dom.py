@@ -104,7 +104,8 @@ def extract_static(html: str, cap: int = 100, include_hidden: bool = False, text
             "name": el.get("name", ""), "type": el.get("type", ""), "placeholder": el.get("placeholder", ""),
             "aria_label": _clean(el.get("aria-label") or el.get("title") or "", 200),
             "checked": _flag(el, "checked", "checked"), "selected": _flag(el, "selected", "selected"),
-            "focused": _flag(el, "focused"), "visible": vis, "bbox": bbox, "leaf": True,
+            "focused": _flag(el, "focused"), "visible": vis, "acted": _flag(el, "acted"), "bbox": bbox,
+            "leaf": True,
         }
         out.append(node)
         nodes[node["ref"]] = el

@@ -10,8 +10,11 @@
   let refOf = new WeakMap();
   let byRef = new Map();
   let nextRef = 0;
+  let acted = new WeakSet(); // elements the agent's own steps clicked or typed into this episode
 
-  function resetRefs() { refOf = new WeakMap(); byRef = new Map(); nextRef = 0; navigating = null; }
+  function resetRefs() {
+    refOf = new WeakMap(); byRef = new Map(); nextRef = 0; navigating = null; acted = new WeakSet();
+  }
 
   // Leaving the task page (a real link, a form submit, a new window) ends the
   // episode; these listeners run last, after the page's own handlers.
@@ -87,7 +90,7 @@
         placeholder: el.getAttribute('placeholder') || '',
         aria_label: clean(el.getAttribute('aria-label') || el.getAttribute('title') || '', 200),
         checked: Boolean(el.checked), selected: Boolean(el.selected),
-        focused: el === active, visible: vis,
+        focused: el === active, visible: vis, acted: acted.has(el),
         bbox: [rect.x, rect.y, rect.width, rect.height], leaf: true,
       };
       const index = out.length;
@@ -189,6 +192,7 @@
     let invalid = null;
     try {
       invalid = perform(action);
+      if (!invalid) acted.add(byRef.get(action.ref));
     } catch (e) {
       invalid = 'action raised: ' + (e && e.message ? e.message : String(e));
     }
@@ -239,13 +243,14 @@
         'data-qweb-bbox': n.bbox.map(function (v) { return Math.round(v * 100) / 100; }).join(','),
         'data-qweb-value': n.value, 'data-qweb-checked': n.checked ? '1' : '0',
         'data-qweb-selected': n.selected ? '1' : '0', 'data-qweb-focused': n.focused ? '1' : '0',
+        'data-qweb-acted': n.acted ? '1' : '0',
       };
       for (const k in attrs) el.setAttribute(k, attrs[k]);
       marked.push(el);
     }
     const html = '<!DOCTYPE html>\n' + document.documentElement.outerHTML;
     for (const el of marked) {
-      for (const k of ['ref', 'visible', 'bbox', 'value', 'checked', 'selected', 'focused']) el.removeAttribute('data-qweb-' + k);
+      for (const k of ['ref', 'visible', 'bbox', 'value', 'checked', 'selected', 'focused', 'acted']) el.removeAttribute('data-qweb-' + k);
     }
     return html;
   }

@@ -13,7 +13,7 @@ def element(ref: int, parent: int = -1, depth: int = 0, tag: str = "div", text: 
     el: dict[str, Any] = {
         "ref": ref, "parent": parent, "depth": depth, "tag": tag, "text": text,
         "value": "", "id": "", "class": "", "name": "", "type": "", "placeholder": "", "aria_label": "",
-        "checked": 0, "selected": 0, "focused": 0, "visible": visible, "leaf": leaf,
+        "checked": 0, "selected": 0, "focused": 0, "visible": visible, "leaf": leaf, "acted": 0,
         "bbox": np.array([0.0, 0.0, 10.0, 10.0], dtype=np.float32),
     }
     if "class_" in attrs:

@@ -281,6 +281,24 @@ def test_only_shallow_context_lets_submit_see_a_button_still_to_press(context: i
         assert submit[0] == pytest.approx(submit[1])
 
 
+@pytest.mark.parametrize("flag", [False, True])
+def test_only_acted_flag_lets_the_q_values_see_what_this_episode_touched(flag: bool) -> None:
+    # click-tab's memoryless trap: two pages that differ only in whether Tab 1 was clicked.
+    def page(acted: int) -> dict:
+        return observation([("target", "keen")],
+                           [element(0, tag="div", leaf=0), element(1, 0, 1, tag="span", text="Tab 1", acted=acted),
+                            element(2, 0, 1, tag="span", text="Tab 2", class_="active")])
+
+    torch.manual_seed(4)
+    config = dataclasses.replace(CONFIG, acted_flag=flag)
+    model = QWeb(config).eval()
+    batch = batch_of(page(0), page(1), config=config)
+    assert batch.element_flags.shape[-1] == N_FLAGS + flag
+    with torch.no_grad():
+        q = model(batch).q_element
+    assert torch.allclose(q[0], q[1]) != flag
+
+
 def test_shallow_context_refuses_a_negative_width() -> None:
     with pytest.raises(ValueError, match="shallow_context"):
         QWebConfig(shallow=True, shallow_context=-1)

@@ -157,6 +157,24 @@ def test_pages_cannot_reach_the_network(make_fixture_env):
     assert result == "blocked"
 
 
+def test_acted_marks_the_elements_this_episodes_valid_actions_touched(envs):
+    env = envs("click-tab")
+    obs, _ = env.reset(seed=10000020)
+    assert not any(e["acted"] for e in obs["elements"])
+    tabs = [i for i, e in enumerate(obs["elements"]) if e["id"].startswith("tab") and e["tag"] == "span"]
+    obs, *_ = env.step({"element": tabs[1], "kind": 0, "field": 0})
+    obs, _, _, _, info = env.step({"element": tabs[2], "kind": 1, "field": 0})  # typing into a tab: invalid
+    assert info["invalid_action"]
+    assert [e["id"] for e in obs["elements"] if e["acted"]] == ["tab1"]  # the panels changed; the mark stays
+    obs, *_ = env.step({"element": tabs[2], "kind": 0, "field": 0})
+    assert [e["id"] for e in obs["elements"] if e["acted"]] == ["tab1", "tab2"]
+    obs, _ = env.reset(seed=10000020)
+    assert not any(e["acted"] for e in obs["elements"])  # reset forgets
+    env = envs("login-user")
+    obs, _ = env.reset(seed=4, options={"warm_start_p": 1.0})
+    assert not any(e["acted"] for e in obs["elements"])  # the oracle's warm start is not the agent's
+
+
 def test_warm_start_and_goal_subset(envs):
     env = envs("login-user")
     obs, info = env.reset(seed=4, options={"warm_start_p": 1.0})

@@ -26,7 +26,7 @@ def element(ref: int, tag: str, parent: int = 0, text: str = "", **attrs: Any) -
     el = {
         "ref": ref, "parent": parent, "depth": 0 if parent < 0 else 1, "tag": tag, "text": text,
         "value": "", "id": "", "class": "", "name": "", "type": "", "placeholder": "",
-        "checked": 0, "selected": 0, "focused": 0, "visible": 1, "leaf": int(parent >= 0),
+        "checked": 0, "selected": 0, "focused": 0, "visible": 1, "leaf": int(parent >= 0), "acted": 0,
         "bbox": np.array([10.0, 20.0 * ref, 60.0, 18.0], dtype=np.float32),
     }
     el.update(attrs)
