@@ -10,7 +10,8 @@
   let refOf = new WeakMap();
   let byRef = new Map();
   let nextRef = 0;
-  let acted = new WeakSet(); // elements the agent's own steps clicked or typed into this episode
+  let acted = new WeakSet(); // elements this episode's steps clicked or typed into, changing the page
+  let lastPage = null; // the last extracted tree as text, acted marks left out
 
   function resetRefs() {
     refOf = new WeakMap(); byRef = new Map(); nextRef = 0; navigating = null; acted = new WeakSet();
@@ -177,8 +178,14 @@
     return window.QWEB.status();
   }
 
+  function pageText(dom) {
+    return JSON.stringify(dom.elements, function (k, v) { return k === 'acted' ? undefined : v; });
+  }
+
   function observe(opts) {
-    return { status: taskStatus(), dom: extract(opts) };
+    const dom = extract(opts);
+    lastPage = pageText(dom);
+    return { status: taskStatus(), dom: dom };
   }
 
   function reset(seed, options, opts) {
@@ -192,12 +199,19 @@
     let invalid = null;
     try {
       invalid = perform(action);
-      if (!invalid) acted.add(byRef.get(action.ref));
     } catch (e) {
       invalid = 'action raised: ' + (e && e.message ? e.message : String(e));
     }
     if (window.QWEB) window.QWEB.advanceClock(opts && opts.step_ms != null ? opts.step_ms : 100);
-    return Object.assign(observe(opts), { invalid: invalid, navigated: navigating });
+    const before = lastPage;
+    const out = observe(opts);
+    // Only an action that changed the page marks its element: clicking the tab already shown
+    // would otherwise make a new state out of nothing and let the loop memory take it again.
+    if (!invalid && lastPage !== before) {
+      acted.add(byRef.get(action.ref));
+      for (const n of out.dom.elements) if (n.ref === action.ref) n.acted = true;
+    }
+    return Object.assign(out, { invalid: invalid, navigated: navigating });
   }
 
   /** The oracle's next action as {kind, ref, field} (field: instruction index). */

@@ -157,11 +157,13 @@ def test_pages_cannot_reach_the_network(make_fixture_env):
     assert result == "blocked"
 
 
-def test_acted_marks_the_elements_this_episodes_valid_actions_touched(envs):
+def test_acted_marks_the_elements_whose_actions_changed_the_page(envs):
     env = envs("click-tab")
     obs, _ = env.reset(seed=10000020)
     assert not any(e["acted"] for e in obs["elements"])
     tabs = [i for i, e in enumerate(obs["elements"]) if e["id"].startswith("tab") and e["tag"] == "span"]
+    obs, *_ = env.step({"element": tabs[0], "kind": 0, "field": 0})  # the tab already shown: nothing changes
+    assert not any(e["acted"] for e in obs["elements"])
     obs, *_ = env.step({"element": tabs[1], "kind": 0, "field": 0})
     obs, _, _, _, info = env.step({"element": tabs[2], "kind": 1, "field": 0})  # typing into a tab: invalid
     assert info["invalid_action"]
