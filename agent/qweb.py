@@ -12,7 +12,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from agent.encoding import N_SHALLOW, ObsBatch, flag_count
+from agent.encoding import N_FLAGS, N_SHALLOW, ObsBatch, flag_count
 
 
 @dataclass(frozen=True)
@@ -248,9 +248,11 @@ class QWeb(nn.Module):
         cond = overlap.new_zeros(b * n, overlap.shape[1]).index_add(0, batch.overlap_element, overlap)
         cond = cond.reshape(b, n, -1)  # (B, N, d)
 
-        parts = [cond, words.elements, batch.element_flags]
+        parts = [cond, words.elements, batch.element_flags[..., :N_FLAGS]]
         if self.config.value_match:
             parts.append((batch.value_field >= 0).float()[..., None])  # (B, N, 1)
+        if self.config.acted_flag:  # last, so --init-from a run without it only appends an input
+            parts.append(batch.element_flags[..., N_FLAGS:])  # (B, N, 1)
         x = torch.cat(parts, -1)  # (B, N, 2d + flags [+ 1])
         # Linearised tree in document pre-order (section 4.1, "Encoding DOM Trees").
         fwd, _ = self.lstm_forward(x)  # (B, N, h / 2); padding comes last, so never read

@@ -141,6 +141,35 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
     )
 
 
+def grown_state(fresh: dict[str, torch.Tensor], saved: dict[str, torch.Tensor], source: str) -> dict[str, torch.Tensor]:
+    """``saved`` weights in the shapes of ``fresh``, for a network that only adds inputs or parts.
+
+    A parameter with one shape in both is copied. One whose last dimension grew (inputs appended
+    at the end of a layer's input) gets the saved columns first and zeros after, so the new
+    network computes what the saved one did until training moves the new weights. A parameter
+    only ``fresh`` has keeps its initial value. Anything else is refused.
+
+    Raises:
+        CheckpointError: a saved parameter this network lacks, or one of another shape.
+    """
+    lacking = sorted(set(saved) - set(fresh))
+    if lacking:
+        raise CheckpointError(f"--init-from {source}: this network has no {', '.join(lacking)} "
+                              "(a part the checkpoint's config turned on is off here)")
+    out = {}
+    for name, new in fresh.items():
+        old = saved.get(name)
+        if old is None or old.shape == new.shape:
+            out[name] = new.detach().clone() if old is None else old.detach().clone()
+        elif old.dim() == new.dim() and old.shape[:-1] == new.shape[:-1] and old.shape[-1] < new.shape[-1]:
+            out[name] = torch.zeros_like(new)
+            out[name][..., : old.shape[-1]] = old
+        else:
+            raise CheckpointError(f"--init-from {source}: {name} is {tuple(old.shape)} there and "
+                                  f"{tuple(new.shape)} here; only added inputs and parts carry over")
+    return out
+
+
 def _normalise(value: Any) -> Any:
     # Tuples come back from torch/JSON as lists or tuples; compare them alike.
     if isinstance(value, (list, tuple)):

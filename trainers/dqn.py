@@ -64,7 +64,14 @@ from agent import (
 )
 from browser_env import env_id
 from browser_env.rewards import potential_reward
-from trainers.checkpoint import Checkpoint, CheckpointError, check_compatible, load_checkpoint, save_checkpoint
+from trainers.checkpoint import (
+    Checkpoint,
+    CheckpointError,
+    check_compatible,
+    grown_state,
+    load_checkpoint,
+    save_checkpoint,
+)
 from trainers.collect import IDLE_ACTION, SingleEnv, VectorEnvs, make_training_envs
 from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
 from trainers.episode import Episode, TrainResult
@@ -113,8 +120,13 @@ class Trainer:
         resume: bool = False,
         progress: bool = True,
         env_kwargs: dict[str, Any] | None = None,
+        init_from: str | Path | None = None,
     ) -> None:
-        """Build networks, optimizer and buffer; restore them when resuming."""
+        """Build networks, optimizer and buffer; restore them when resuming.
+
+        ``init_from``: a checkpoint whose vocabulary and weights a new run starts from
+        (``checkpoint.grown_state``); its counters, replay and optimizer are not taken.
+        """
         self.task, self.model_config, self.dqn = task, model_config, dqn
         self.reward, self.curriculum = reward, curriculum
         self.total_steps, self.progress = int(total_steps), progress
@@ -145,8 +157,14 @@ class Trainer:
         self.elapsed_before = 0.0
         self.last_eval: dict[str, Any] = {}
         self.best_score: tuple[float, ...] | None = None
+        self.init_from = str(init_from) if init_from else None
         if resume:
             self._restore()
+        elif init_from:
+            saved = load_checkpoint(init_from)
+            self.vocab = Vocabulary.from_dict(saved.vocab)
+            self.model.load_state_dict(grown_state(self.model.state_dict(), saved.model, str(init_from)))
+            self.target.load_state_dict(self.model.state_dict())
         self.metrics = MetricsWriter(self.out / "metrics.jsonl", resume_step=self.global_step if resume else None)
         self.window = EpisodeWindow(100)
 
@@ -183,6 +201,7 @@ class Trainer:
                 "elapsed_seconds": self.elapsed(),
                 "timers": dict(self.timers.seconds),
                 "schedule_steps": self.schedule_steps, "total_steps": self.total_steps,
+                **({"init_from": self.init_from} if self.init_from else {}),
                 **extra,
             },
         )
@@ -234,6 +253,7 @@ class Trainer:
         self.elapsed_before = float(ckpt.extra.get("elapsed_seconds", 0.0))
         self.timers = Timers(ckpt.extra.get("timers"))
         self.schedule_steps = int(ckpt.extra.get("schedule_steps", self.total_steps))  # older checkpoints: none saved
+        self.init_from = ckpt.extra.get("init_from")
         if (self.out / BEST_NAME).exists():  # it may be newer than checkpoint.pt, so its own score counts
             self.best_score = tuple(load_checkpoint(self.out / BEST_NAME).extra.get("best_score", ())) or None
         logger.info("resumed %s at step %d, episode %d", self.out, self.global_step, self.episodes)

@@ -176,3 +176,37 @@ def test_best_checkpoint_holds_the_best_evaluation_and_survives_resume(tmp_path)
     resumed.last_eval = {"success_rate": top[0] - 0.1, "mean_reward": top[1]}
     assert not resumed.keep_best()  # a worse evaluation leaves best.pt alone
     assert load_checkpoint(tmp_path / "best.pt").counters["global_step"] == chosen_step
+
+
+def test_init_from_starts_a_new_run_with_the_saved_weights_and_added_inputs_at_zero(tmp_path, fake_obs):
+    # A shallow run grows a pooled context and the acted flag: at step 0 it is the same policy.
+    from agent import QWeb, Vocabulary, collate, encode_observation
+    from trainers.checkpoint import grown_state
+
+    shallow = dataclasses.replace(MODEL, shallow=True)
+    Trainer("fake-form", shallow, DQN, RewardConfig(), CurriculumConfig(), total_steps=120,
+            out_dir=tmp_path / "a", progress=False).run()
+    saved = load_checkpoint(tmp_path / "a" / "checkpoint.pt")
+    grown = dataclasses.replace(shallow, shallow_context=4, acted_flag=True)
+    new = Trainer("fake-form", grown, DQN, RewardConfig(), CurriculumConfig(), total_steps=60,
+                  out_dir=tmp_path / "b", progress=False, init_from=tmp_path / "a" / "checkpoint.pt")
+    assert new.global_step == 0 and len(new.rb) == 0 and new.vocab.to_dict() == saved.vocab
+    old = load_policy(tmp_path / "a" / "checkpoint.pt")
+    obs = [fake_obs(s) for s in range(3)]
+    for o in obs:
+        o["elements"] = tuple({**e, "acted": 1} for e in o["elements"])  # weight 0 at the start: no effect
+    vocab = Vocabulary.from_dict(saved.vocab)
+    with torch.no_grad():
+        q_old = old.model(collate([encode_observation(o, vocab, shallow, grow=False) for o in obs]))
+        q_new = new.model(collate([encode_observation(o, vocab, grown, grow=False) for o in obs]))
+    assert torch.allclose(q_old.q_element, q_new.q_element, atol=1e-5)
+    assert torch.allclose(q_old.q_kind, q_new.q_kind, atol=1e-5)
+    new.run()
+    assert load_checkpoint(tmp_path / "b" / "checkpoint.pt").extra["init_from"] == str(tmp_path / "a" / "checkpoint.pt")
+    # A network without a part the checkpoint has, or with other sizes, is refused by name.
+    with pytest.raises(CheckpointError, match="this network has no gate_u, gate_v, shallow_element_fc.bias"):
+        grown_state(QWeb(MODEL).state_dict(), saved.model, "a")
+    wide = dataclasses.replace(shallow, hidden_dim=64)
+    with pytest.raises(CheckpointError, match=r"field_fc.weight is \(32, 32\) there and \(64, 32\) here"):
+        Trainer("fake-form", wide, DQN, RewardConfig(), CurriculumConfig(), total_steps=1, out_dir=tmp_path / "d",
+                progress=False, init_from=tmp_path / "a" / "checkpoint.pt")
