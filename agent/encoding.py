@@ -26,11 +26,6 @@ FLAGS = ("checked", "selected", "focused", "visible", "leaf")
 """Element state flags copied from the observation."""
 N_FLAGS = len(FLAGS) + 2
 """Flag features per element: ``FLAGS`` then "interactive" and "takes text"."""
-
-
-def flag_count(config: QWebConfig) -> int:
-    """Flag features per element under ``config``: N_FLAGS, then "acted" with ``config.acted_flag``."""
-    return N_FLAGS + int(config.acted_flag)
 INTERACTIVE_TAGS = frozenset({"button", "a", "input", "select", "textarea", "label"})
 TEXT_INPUT_TYPES = frozenset(
     {"", "text", "password", "email", "search", "tel", "url", "number",
@@ -43,6 +38,11 @@ N_SHALLOW = 2 * len(ATTRIBUTES) * N_SIMILARITIES
 
 
 SIMILARITIES = ("jaccard", "subset", "superset", "exact")
+
+
+def flag_count(config: QWebConfig) -> int:
+    """Flag features per element under ``config``: N_FLAGS, then "acted" with ``config.acted_flag``."""
+    return N_FLAGS + int(config.acted_flag)
 
 
 def shallow_feature_index(part: str, attribute: str, similarity: str) -> int:

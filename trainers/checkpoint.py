@@ -170,6 +170,13 @@ def grown_state(fresh: dict[str, torch.Tensor], saved: dict[str, torch.Tensor], 
     return out
 
 
+def init_weights(model: torch.nn.Module, path: str | os.PathLike) -> dict[str, Any]:
+    """Load checkpoint ``path``'s weights into ``model`` through ``grown_state``; returns its vocabulary dict."""
+    saved = load_checkpoint(path)
+    model.load_state_dict(grown_state(model.state_dict(), saved.model, str(path)))
+    return saved.vocab
+
+
 def _normalise(value: Any) -> Any:
     # Tuples come back from torch/JSON as lists or tuples; compare them alike.
     if isinstance(value, (list, tuple)):

@@ -64,14 +64,7 @@ from agent import (
 )
 from browser_env import env_id
 from browser_env.rewards import potential_reward
-from trainers.checkpoint import (
-    Checkpoint,
-    CheckpointError,
-    check_compatible,
-    grown_state,
-    load_checkpoint,
-    save_checkpoint,
-)
+from trainers.checkpoint import Checkpoint, CheckpointError, check_compatible, init_weights, load_checkpoint, save_checkpoint
 from trainers.collect import IDLE_ACTION, SingleEnv, VectorEnvs, make_training_envs
 from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
 from trainers.episode import Episode, TrainResult
@@ -81,7 +74,7 @@ from trainers.metrics import EpisodeWindow, MetricsWriter, Timers
 from trainers.plot import plot_learning_curve
 from trainers.replay import ReplayBuffer, ReplayFormatError
 from trainers.rollout import run_episodes
-from trainers.schedules import curriculum_options, exploration_eps, learning_rate, resume_ignores
+from trainers.schedules import check_curriculum, curriculum_options, exploration_eps, learning_rate, resume_ignores
 from trainers.seeding import EVAL_SEED_BASE, capture_rng, restore_rng, seed_everything, train_seed
 
 logger = logging.getLogger(__name__)
@@ -161,9 +154,7 @@ class Trainer:
         if resume:
             self._restore()
         elif init_from:
-            saved = load_checkpoint(init_from)
-            self.vocab = Vocabulary.from_dict(saved.vocab)
-            self.model.load_state_dict(grown_state(self.model.state_dict(), saved.model, str(init_from)))
+            self.vocab = Vocabulary.from_dict(init_weights(self.model, init_from))
             self.target.load_state_dict(self.model.state_dict())
         self.metrics = MetricsWriter(self.out / "metrics.jsonl", resume_step=self.global_step if resume else None)
         self.window = EpisodeWindow(100)
@@ -284,16 +275,6 @@ class Trainer:
         # element to draw sub-goals from: its own end (trainers.schedules.curriculum_options).
         self.goal_end = not any(g.get("terminal") for g in goal)
 
-    def _check_curriculum(self, goal: list[dict]) -> None:
-        """Refuse a curriculum on a page with nothing for the oracle to pre-solve or simulate.
-
-        Its only goal item is the final click (click-button), or it has none (official pages):
-        every episode would be the plain task, and the run would say nothing of it.
-        """
-        if self.curriculum.kind != "none" and not any(not g.get("terminal") for g in goal):
-            raise ValueError(f"--curriculum {self.curriculum.kind} needs goal items the oracle can solve before "
-                             f"the end, and {self.task} has none; train it with --curriculum none")
-
     def _curriculum_plan(self) -> tuple[dict, float]:
         """Reset options and level of the next training episode (trainers.schedules.curriculum_options)."""
         return curriculum_options(self.curriculum, self.global_step, self.n_goal, self.np_rng, end=self.goal_end)
@@ -368,7 +349,7 @@ class Trainer:
             with self.timers.time("env"):
                 probe = envs.reset(every, [train_seed(dqn.seed, self.episodes + i) for i in every], None)
             self._read_goal(probe[0][1]["goal"])
-            self._check_curriculum(probe[0][1]["goal"])
+            check_curriculum(self.curriculum, self.task, probe[0][1]["goal"])
             next_eval = self._next_multiple(dqn.eval_interval)
             next_ckpt = self._next_multiple(dqn.checkpoint_interval)
             episodes: list[Episode | None] = [None] * n

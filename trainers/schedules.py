@@ -275,3 +275,14 @@ def curriculum_options(
             return {}, 1.0
         return _goal_subset(config, k, n_goal, candidates, end, rng), k / candidates
     return {}, 0.0
+
+
+def check_curriculum(curriculum: CurriculumConfig, task: str, goal: list[dict]) -> None:
+    """Refuse a curriculum on a page with nothing for the oracle to pre-solve or simulate.
+
+    Its only goal item is the final click (click-button), or it has none (official pages): every
+    episode would be the plain task, and the run would say nothing of it.
+    """
+    if curriculum.kind != "none" and not any(not g.get("terminal") for g in goal):
+        raise ValueError(f"--curriculum {curriculum.kind} needs goal items the oracle can solve before "
+                         f"the end, and {task} has none; train it with --curriculum none")
