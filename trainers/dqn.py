@@ -153,6 +153,9 @@ class Trainer:
         self.init_from = str(init_from) if init_from else None
         if resume:
             self._restore()
+            if init_from and str(init_from) != self.init_from:  # the same command may continue its run
+                raise CheckpointError(f"--init-from {init_from}: the run in {self.out} started from "
+                                      f"{self.init_from or 'scratch'}")
         elif init_from:
             self.vocab = Vocabulary.from_dict(init_weights(self.model, init_from))
             self.target.load_state_dict(self.model.state_dict())

@@ -46,7 +46,8 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     _add(parser, "--resume", action="store_true", help="continue the run in --out from its checkpoint.pt")
     _add(parser, "--init-from", default=None, metavar="CKPT",
          help="start a new run from CKPT's vocabulary and weights (counters, replay and optimizer fresh); the "
-              "config may add inputs or parts (such as --shallow-context), which start at zero weight")
+              "config may add inputs or parts (such as --shallow-context), which start at zero weight; "
+              "with --resume it must name the run's own CKPT")
     _add(parser, "--element-cap", type=int, default=100, help="most DOM elements observed (default: 100)")
     _add(parser, "--no-progress", action="store_true", help="hide the progress bar")
     _add(parser, "--trainer", choices=["dqn", "meta"], default="dqn",
@@ -103,9 +104,7 @@ def run_train(args: argparse.Namespace) -> int:
     get_task(args.task)  # an unknown task: UnknownTaskError, with the list of known ones
     model_cfg, dqn_cfg, reward_cfg, curriculum_cfg = build_configs(args)
     init_from = getattr(args, "init_from", None)
-    if init_from and args.resume:
-        raise ValueError("--init-from starts a new run and --resume continues one: pass only one")
-    if init_from and not os.path.exists(init_from):
+    if init_from and not args.resume and not os.path.exists(init_from):
         raise ValueError(f"--init-from: no checkpoint at {init_from}")
     out = Path(args.out)
     if not args.resume and (out / "checkpoint.pt").exists():

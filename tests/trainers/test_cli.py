@@ -65,8 +65,6 @@ def test_show_writes_a_screenshot(tmp_path):
          "curriculum final_p must be within (0, initial_p=0.85]"),
         (("train", "--task", "click-test", "--init-from", "/no/such.pt", "--steps", "10", "--out",
           "/tmp/qweb-never-written"), "--init-from: no checkpoint at /no/such.pt"),
-        (("train", "--task", "click-test", "--init-from", "/no/such.pt", "--resume", "--steps", "10", "--out",
-          "/tmp/qweb-never-written"), "--init-from starts a new run and --resume continues one"),
     ],
 )
 def test_bad_input_gets_a_one_line_error(args, message):

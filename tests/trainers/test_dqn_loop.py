@@ -203,6 +203,13 @@ def test_init_from_starts_a_new_run_with_the_saved_weights_and_added_inputs_at_z
     assert torch.allclose(q_old.q_kind, q_new.q_kind, atol=1e-5)
     new.run()
     assert load_checkpoint(tmp_path / "b" / "checkpoint.pt").extra["init_from"] == str(tmp_path / "a" / "checkpoint.pt")
+    # The same command continues its run; another --init-from for it is refused.
+    again = Trainer("fake-form", grown, DQN, RewardConfig(), CurriculumConfig(), total_steps=90, out_dir=tmp_path / "b",
+                    resume=True, progress=False, init_from=tmp_path / "a" / "checkpoint.pt")
+    assert again.global_step == 60 and len(again.rb) > 0
+    with pytest.raises(CheckpointError, match="the run in .* started from .*a/checkpoint.pt"):
+        Trainer("fake-form", grown, DQN, RewardConfig(), CurriculumConfig(), total_steps=90, out_dir=tmp_path / "b",
+                resume=True, progress=False, init_from=tmp_path / "other.pt")
     # A network without a part the checkpoint has, or with other sizes, is refused by name.
     with pytest.raises(CheckpointError, match="this network has no gate_u, gate_v, shallow_element_fc.bias"):
         grown_state(QWeb(MODEL).state_dict(), saved.model, "a")
