@@ -42,7 +42,6 @@ Choices worth knowing:
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import time
 from pathlib import Path
@@ -53,7 +52,6 @@ import torch
 from tqdm import tqdm
 
 from agent import (
-    EncodedObs,
     NoopMemory,
     QWeb,
     QWebConfig,
@@ -64,28 +62,23 @@ from agent import (
 )
 from browser_env import env_id
 from browser_env.rewards import potential_reward
-from trainers.checkpoint import Checkpoint, CheckpointError, check_compatible, init_weights, load_checkpoint, save_checkpoint
+from trainers.checkpoint import CheckpointError, init_weights
 from trainers.collect import IDLE_ACTION, SingleEnv, VectorEnvs, make_training_envs
 from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
 from trainers.episode import Episode, TrainResult
 from trainers.evaluate import GreedyPolicy
 from trainers.learner import NStepAccumulator, behaviour_actions, set_learning_rate, sync_target, td_update
 from trainers.metrics import EpisodeWindow, MetricsWriter, Timers
-from trainers.plot import plot_learning_curve
-from trainers.replay import ReplayBuffer, ReplayFormatError
+from trainers.replay import ReplayBuffer
 from trainers.rollout import run_episodes
-from trainers.schedules import check_curriculum, curriculum_options, exploration_eps, learning_rate, resume_ignores
-from trainers.seeding import EVAL_SEED_BASE, capture_rng, restore_rng, seed_everything, train_seed
+from trainers.run_folder import RunFolder
+from trainers.schedules import check_curriculum, curriculum_options, exploration_eps, learning_rate
+from trainers.seeding import EVAL_SEED_BASE, seed_everything, train_seed
 
 logger = logging.getLogger(__name__)
 
-CHECKPOINT_NAME = "checkpoint.pt"
-REPLAY_NAME = "replay.pt"
-BEST_NAME = "best.pt"
-"""The policy of the best periodic evaluation so far (``Trainer.keep_best``)."""
 
-
-class Trainer:
+class Trainer(RunFolder):
     """One training run in a run folder; ``run()`` trains to ``total_steps``.
 
     Args:
@@ -161,105 +154,6 @@ class Trainer:
             self.target.load_state_dict(self.model.state_dict())
         self.metrics = MetricsWriter(self.out / "metrics.jsonl", resume_step=self.global_step if resume else None)
         self.window = EpisodeWindow(100)
-
-    # ------------------------------------------------------------ persistence --
-    def configs(self) -> dict[str, dict[str, Any]]:
-        """All configs as dicts, by name (saved in every checkpoint)."""
-        return {
-            "model": dataclasses.asdict(self.model_config),
-            "dqn": dataclasses.asdict(self.dqn),
-            "reward": dataclasses.asdict(self.reward),
-            "curriculum": dataclasses.asdict(self.curriculum),
-        }
-
-    def save(self) -> None:
-        """Write replay.pt then checkpoint.pt (each atomically), then the learning curve."""
-        self.rb.save(self.out / REPLAY_NAME)
-        save_checkpoint(self.out / CHECKPOINT_NAME, self._checkpoint())
-        self.plot()
-
-    def _checkpoint(self, **extra: Any) -> Checkpoint:
-        """The run's state now, as a checkpoint (``extra`` added to its plain values)."""
-        return Checkpoint(
-            task=self.task,
-            model=self.model.state_dict(),
-            target=self.target.state_dict(),
-            optimizer=self.optimizer.state_dict(),
-            vocab=self.vocab.to_dict(),
-            configs=self.configs(),
-            counters={"global_step": self.global_step, "episodes": self.episodes, "updates": self.updates},
-            rng=capture_rng(self.gen, self.np_rng),
-            extra={
-                "replay_pos": self.rb.pos,
-                "replay_len": len(self.rb),
-                "elapsed_seconds": self.elapsed(),
-                "timers": dict(self.timers.seconds),
-                "schedule_steps": self.schedule_steps, "total_steps": self.total_steps,
-                **({"init_from": self.init_from} if self.init_from else {}),
-                **extra,
-            },
-        )
-
-    def selection_score(self) -> tuple[float, float]:
-        """What ranks the last evaluation for ``best.pt``: (success rate, mean reward)."""
-        return float(self.last_eval["success_rate"]), float(self.last_eval["mean_reward"])
-
-    def keep_best(self) -> bool:
-        """Write best.pt when the last evaluation scores at least as well as every one before.
-
-        The periodic evaluation runs on its own held-out block (``trainers.seeding``), never
-        the one a benchmark tests on, so choosing a checkpoint by it leaves the test unseen.
-        Ties go to the later policy (trained longer). Returns whether best.pt was written.
-        """
-        score = self.selection_score()
-        if self.best_score is not None and score < self.best_score:
-            return False
-        self.best_score = score
-        with self.timers.time("checkpoint"):
-            save_checkpoint(self.out / BEST_NAME, self._checkpoint(best_score=list(score)))
-        logger.info("step %d: best.pt (score %s)", self.global_step, score)
-        return True
-
-    def _restore(self) -> None:
-        ckpt = load_checkpoint(self.out / CHECKPOINT_NAME)
-        defaults = {
-            "model": dataclasses.asdict(type(self.model_config)()),
-            "dqn": dataclasses.asdict(type(self.dqn)()),
-            "reward": dataclasses.asdict(type(self.reward)()),
-            "curriculum": dataclasses.asdict(type(self.curriculum)()),
-        }
-        free = resume_ignores(ckpt, self.dqn, self.total_steps, self.curriculum)
-        check_compatible(ckpt, task=self.task, configs=self.configs(), defaults=defaults, ignore=free)
-        try:
-            self.rb.load(self.out / REPLAY_NAME, obs_cls=EncodedObs)
-        except ReplayFormatError as exc:
-            raise CheckpointError(f"cannot resume from {self.out}: {exc}") from exc
-        if (self.rb.pos, len(self.rb)) != (ckpt.extra.get("replay_pos"), ckpt.extra.get("replay_len")):
-            raise CheckpointError(f"{self.out}: replay.pt does not belong to checkpoint.pt (interrupted save?)")
-        self.vocab = Vocabulary.from_dict(ckpt.vocab)
-        self.model.load_state_dict(ckpt.model)
-        self.target.load_state_dict(ckpt.target)
-        self.optimizer.load_state_dict(ckpt.optimizer)
-        restore_rng(ckpt.rng, self.gen, self.np_rng)
-        self.global_step = ckpt.counters["global_step"]
-        self.episodes = ckpt.counters["episodes"]
-        self.updates = ckpt.counters.get("updates", 0)
-        self.elapsed_before = float(ckpt.extra.get("elapsed_seconds", 0.0))
-        self.timers = Timers(ckpt.extra.get("timers"))
-        self.schedule_steps = int(ckpt.extra.get("schedule_steps", self.total_steps))  # older checkpoints: none saved
-        self.init_from = ckpt.extra.get("init_from")
-        if (self.out / BEST_NAME).exists():  # it may be newer than checkpoint.pt, so its own score counts
-            self.best_score = tuple(load_checkpoint(self.out / BEST_NAME).extra.get("best_score", ())) or None
-        logger.info("resumed %s at step %d, episode %d", self.out, self.global_step, self.episodes)
-
-    def elapsed(self) -> float:
-        """Wall-clock seconds of the run, including before a resume."""
-        return self.elapsed_before + time.perf_counter() - self._t0
-
-    def plot(self) -> None:
-        """Redraw learning_curve.png from metrics.jsonl."""
-        title = f"{self.task}: {self.curriculum.kind} curriculum, augment={self.reward.augment}"
-        plot_learning_curve(self.out / "metrics.jsonl", self.out / "learning_curve.png", title)
 
     # ---------------------------------------------------------------- pieces --
     def encode(self, obs: dict) -> Any:

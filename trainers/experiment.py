@@ -68,7 +68,7 @@ def evaluate_greedy(env_id: str, checkpoint: str | Path, episodes: int, seed: in
 def best_checkpoint(out: str | Path) -> tuple[Path, int] | None:
     """The run folder's best.pt (the best periodic evaluation's policy) and its step, or None."""
     from trainers.checkpoint import load_checkpoint
-    from trainers.dqn import BEST_NAME
+    from trainers.run_folder import BEST_NAME
 
     path = Path(out) / BEST_NAME
     if not path.exists():

@@ -1,0 +1,130 @@
+"""The files of a training run: checkpoint.pt, replay.pt, best.pt and the learning curve.
+
+:class:`RunFolder` is the half of ``trainers.dqn.Trainer`` that writes the run's state and
+reads it back on ``--resume``; the loop itself stays in ``trainers.dqn``. It works on the
+attributes ``Trainer.__init__`` sets (model, target, optimizer, vocab, rb, counters, timers).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+from typing import Any
+
+from agent import EncodedObs, Vocabulary
+from trainers.checkpoint import Checkpoint, CheckpointError, check_compatible, load_checkpoint, save_checkpoint
+from trainers.metrics import Timers
+from trainers.plot import plot_learning_curve
+from trainers.replay import ReplayFormatError
+from trainers.schedules import resume_ignores
+from trainers.seeding import capture_rng, restore_rng
+
+logger = logging.getLogger(__name__)
+
+CHECKPOINT_NAME = "checkpoint.pt"
+REPLAY_NAME = "replay.pt"
+BEST_NAME = "best.pt"
+"""The policy of the best periodic evaluation so far (``RunFolder.keep_best``)."""
+
+
+class RunFolder:
+    """Saving and restoring a ``trainers.dqn.Trainer`` in its run folder ``self.out``."""
+
+    def configs(self) -> dict[str, dict[str, Any]]:
+        """All configs as dicts, by name (saved in every checkpoint)."""
+        return {
+            "model": dataclasses.asdict(self.model_config),
+            "dqn": dataclasses.asdict(self.dqn),
+            "reward": dataclasses.asdict(self.reward),
+            "curriculum": dataclasses.asdict(self.curriculum),
+        }
+
+    def save(self) -> None:
+        """Write replay.pt then checkpoint.pt (each atomically), then the learning curve."""
+        self.rb.save(self.out / REPLAY_NAME)
+        save_checkpoint(self.out / CHECKPOINT_NAME, self._checkpoint())
+        self.plot()
+
+    def _checkpoint(self, **extra: Any) -> Checkpoint:
+        """The run's state now, as a checkpoint (``extra`` added to its plain values)."""
+        return Checkpoint(
+            task=self.task,
+            model=self.model.state_dict(),
+            target=self.target.state_dict(),
+            optimizer=self.optimizer.state_dict(),
+            vocab=self.vocab.to_dict(),
+            configs=self.configs(),
+            counters={"global_step": self.global_step, "episodes": self.episodes, "updates": self.updates},
+            rng=capture_rng(self.gen, self.np_rng),
+            extra={
+                "replay_pos": self.rb.pos,
+                "replay_len": len(self.rb),
+                "elapsed_seconds": self.elapsed(),
+                "timers": dict(self.timers.seconds),
+                "schedule_steps": self.schedule_steps, "total_steps": self.total_steps,
+                **({"init_from": self.init_from} if self.init_from else {}),
+                **extra,
+            },
+        )
+
+    def selection_score(self) -> tuple[float, float]:
+        """What ranks the last evaluation for ``best.pt``: (success rate, mean reward)."""
+        return float(self.last_eval["success_rate"]), float(self.last_eval["mean_reward"])
+
+    def keep_best(self) -> bool:
+        """Write best.pt when the last evaluation scores at least as well as every one before.
+
+        The periodic evaluation runs on its own held-out block (``trainers.seeding``), never
+        the one a benchmark tests on, so choosing a checkpoint by it leaves the test unseen.
+        Ties go to the later policy (trained longer). Returns whether best.pt was written.
+        """
+        score = self.selection_score()
+        if self.best_score is not None and score < self.best_score:
+            return False
+        self.best_score = score
+        with self.timers.time("checkpoint"):
+            save_checkpoint(self.out / BEST_NAME, self._checkpoint(best_score=list(score)))
+        logger.info("step %d: best.pt (score %s)", self.global_step, score)
+        return True
+
+    def _restore(self) -> None:
+        ckpt = load_checkpoint(self.out / CHECKPOINT_NAME)
+        defaults = {
+            "model": dataclasses.asdict(type(self.model_config)()),
+            "dqn": dataclasses.asdict(type(self.dqn)()),
+            "reward": dataclasses.asdict(type(self.reward)()),
+            "curriculum": dataclasses.asdict(type(self.curriculum)()),
+        }
+        free = resume_ignores(ckpt, self.dqn, self.total_steps, self.curriculum)
+        check_compatible(ckpt, task=self.task, configs=self.configs(), defaults=defaults, ignore=free)
+        try:
+            self.rb.load(self.out / REPLAY_NAME, obs_cls=EncodedObs)
+        except ReplayFormatError as exc:
+            raise CheckpointError(f"cannot resume from {self.out}: {exc}") from exc
+        if (self.rb.pos, len(self.rb)) != (ckpt.extra.get("replay_pos"), ckpt.extra.get("replay_len")):
+            raise CheckpointError(f"{self.out}: replay.pt does not belong to checkpoint.pt (interrupted save?)")
+        self.vocab = Vocabulary.from_dict(ckpt.vocab)
+        self.model.load_state_dict(ckpt.model)
+        self.target.load_state_dict(ckpt.target)
+        self.optimizer.load_state_dict(ckpt.optimizer)
+        restore_rng(ckpt.rng, self.gen, self.np_rng)
+        self.global_step = ckpt.counters["global_step"]
+        self.episodes = ckpt.counters["episodes"]
+        self.updates = ckpt.counters.get("updates", 0)
+        self.elapsed_before = float(ckpt.extra.get("elapsed_seconds", 0.0))
+        self.timers = Timers(ckpt.extra.get("timers"))
+        self.schedule_steps = int(ckpt.extra.get("schedule_steps", self.total_steps))  # older checkpoints: none saved
+        self.init_from = ckpt.extra.get("init_from")
+        if (self.out / BEST_NAME).exists():  # it may be newer than checkpoint.pt, so its own score counts
+            self.best_score = tuple(load_checkpoint(self.out / BEST_NAME).extra.get("best_score", ())) or None
+        logger.info("resumed %s at step %d, episode %d", self.out, self.global_step, self.episodes)
+
+    def elapsed(self) -> float:
+        """Wall-clock seconds of the run, including before a resume."""
+        return self.elapsed_before + time.perf_counter() - self._t0
+
+    def plot(self) -> None:
+        """Redraw learning_curve.png from metrics.jsonl."""
+        title = f"{self.task}: {self.curriculum.kind} curriculum, augment={self.reward.augment}"
+        plot_learning_curve(self.out / "metrics.jsonl", self.out / "learning_curve.png", title)
