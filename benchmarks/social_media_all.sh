@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The social-media-all (QWeb+SE+AR) row from scratch: the stages its runs went through, in order.
 #
-# Usage: bash benchmarks/social_media_all.sh [RUNS_DIR] [OUT_DIR]   (about 5 h on 2 cores)
+# Usage: bash benchmarks/social_media_all.sh [RUNS_DIR] [OUT_DIR]   (about 5.5 h on 2 cores)
 #
 # The committed row was trained in copies of one run folder, stopped and continued at every
 # stage (results/social_media_all/README.md). A stop and a resume continue the run as the
