@@ -228,13 +228,19 @@ def test_only_shallow_pairs_let_the_shallow_field_choice_depend_on_the_box(pairs
     assert best_field == ([0, 1] if pairs else [best_field[0]] * 2)
 
 
-def test_shallow_context_matches_a_loop_reference_and_ignores_padding() -> None:
+@pytest.mark.parametrize("acted_flag", [False, True])
+def test_shallow_context_matches_a_loop_reference_and_ignores_padding(acted_flag: bool) -> None:
     # shallow_context: each element's shallow Q also reads, per ReLU unit, the most any other
-    # element of its own page shows of it, and its flags.
+    # element of its own page shows of it, and its flags (with acted_flag, `acted` among them).
     torch.manual_seed(3)
-    config = dataclasses.replace(CONFIG, shallow_context=4)
+    config = dataclasses.replace(CONFIG, shallow_context=4, acted_flag=acted_flag)
     model = QWeb(config)
-    batch = batch_of(sibling_tree(), login_form(), config=config)
+    tree = sibling_tree()
+    tree["elements"][1]["acted"] = 1  # a flag that differs between elements
+    batch = batch_of(tree, login_form(), config=config)
+    assert batch.element_flags.shape[-1] == N_FLAGS + acted_flag
+    if acted_flag:
+        assert batch.element_flags[0, 1, -1].item() == 1.0  # the acted column, last
     with torch.no_grad():
         q_el, _ = model.shallow_q(batch)
         alone, _ = model.shallow_q(batch_of(login_form(), config=config))
