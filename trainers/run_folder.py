@@ -31,14 +31,13 @@ BEST_NAME = "best.pt"
 class RunFolder:
     """Saving and restoring a ``trainers.dqn.Trainer`` in its run folder ``self.out``."""
 
+    def _config_objects(self) -> dict[str, Any]:
+        """The run's frozen config dataclasses, by the name a checkpoint stores each under."""
+        return {"model": self.model_config, "dqn": self.dqn, "reward": self.reward, "curriculum": self.curriculum}
+
     def configs(self) -> dict[str, dict[str, Any]]:
         """All configs as dicts, by name (saved in every checkpoint)."""
-        return {
-            "model": dataclasses.asdict(self.model_config),
-            "dqn": dataclasses.asdict(self.dqn),
-            "reward": dataclasses.asdict(self.reward),
-            "curriculum": dataclasses.asdict(self.curriculum),
-        }
+        return {name: dataclasses.asdict(c) for name, c in self._config_objects().items()}
 
     def save(self) -> None:
         """Write replay.pt then checkpoint.pt (each atomically), then the learning curve."""
@@ -90,12 +89,7 @@ class RunFolder:
 
     def _restore(self) -> None:
         ckpt = load_checkpoint(self.out / CHECKPOINT_NAME)
-        defaults = {
-            "model": dataclasses.asdict(type(self.model_config)()),
-            "dqn": dataclasses.asdict(type(self.dqn)()),
-            "reward": dataclasses.asdict(type(self.reward)()),
-            "curriculum": dataclasses.asdict(type(self.curriculum)()),
-        }
+        defaults = {name: dataclasses.asdict(type(c)()) for name, c in self._config_objects().items()}
         free = resume_ignores(ckpt, self.dqn, self.total_steps, self.curriculum)
         check_compatible(ckpt, task=self.task, configs=self.configs(), defaults=defaults, ignore=free)
         try:
