@@ -51,14 +51,23 @@ class QWebConfig:
     """With shallow, Q_shallow(s, a_D) also reads this many ReLU units max-pooled over the other elements (0: off)."""
 
     def __post_init__(self) -> None:
-        """Reject sizes the network cannot use."""
-        if self.hidden_dim < 2 or self.hidden_dim % 2:
-            raise ValueError(f"hidden_dim must be even and >= 2, got {self.hidden_dim}")
-        if min(self.vocab_size, self.embedding_dim, self.max_fields, self.attr_tokens,
-               self.field_tokens) < 1 or self.vocab_size < 2:
-            raise ValueError(f"sizes must be positive: {self}")
-        if self.shallow_context < 0:
-            raise ValueError(f"shallow_context must be 0 or more, got {self.shallow_context}")
+        """Reject sizes the network cannot use, before anything is built.
+
+        The upper bounds keep a config read from a checkpoint or typed on a command line from
+        allocating without bound (a vocab_size of 1e13 would be petabytes of embedding table).
+        """
+        limits = {"vocab_size": (2, 1_000_000), "embedding_dim": (1, 1024), "hidden_dim": (2, 2048),
+                  "min_word_count": (1, 1_000_000), "max_fields": (1, 64), "attr_tokens": (1, 64),
+                  "field_tokens": (1, 64), "shallow_context": (0, 1024)}
+        for name, (lo, hi) in limits.items():
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+                raise ValueError(f"{name} must be an integer within [{lo}, {hi}], not {value!r}")
+        if self.hidden_dim % 2:
+            raise ValueError(f"hidden_dim must be even (two LSTM directions), not {self.hidden_dim}")
+        if self.vocab_size * self.embedding_dim > 2**26:
+            raise ValueError(f"vocab_size * embedding_dim must be at most {2**26} (a 256 MiB table), not "
+                             f"{self.vocab_size} * {self.embedding_dim}")
 
 
 @dataclass

@@ -135,10 +135,12 @@ def bench_vs_official(task: str, seconds: float, num_envs: int = 1, seed: int = 
 
 def add_bench_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``qweb bench``."""
+    from trainers.cli_types import episode_seed, num_envs, positive_seconds
+
     p.add_argument("--task", required=True)
-    p.add_argument("--seconds", type=float, default=10.0)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--num-envs", type=int, default=1, help="pages stepped together in one browser")
+    p.add_argument("--seconds", type=positive_seconds, default=10.0, help="wall-clock to step for (default: 10)")
+    p.add_argument("--seed", type=episode_seed, default=0, help="episode i uses seed SEED+i (default: 0)")
+    p.add_argument("--num-envs", type=num_envs, default=1, help="pages stepped together in one browser (default: 1)")
     p.add_argument("--vs-official", action="store_true",
                    help="also run the official MiniWoB++ env (Selenium; needs the miniwob extra) on the same task, alternating")
     p.add_argument("--json", action="store_true", help="print one JSON object")

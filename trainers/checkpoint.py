@@ -7,7 +7,11 @@ configs as ``dataclasses.asdict`` dicts (as nanoGPT saves ``model_args``).
 
 Anything wrong is refused with a one-line :class:`CheckpointError`: a missing, corrupt or
 truncated file, a file holding other objects than tensors and plain data, another format
-or version, or configs / vocabulary that do not match what the caller expects.
+or version, or configs / vocabulary that do not match what the caller expects. Every file
+is checked before it is used (``trainers.integrity``): the zip's CRCs before unpickling, then
+the SHA-256 digest written with it over the tensors and plain values (files written before
+digests existed are checked by their CRCs alone). A model config is validated by its own
+dataclass before any network is built, so a crafted size is refused without allocating.
 """
 
 from __future__ import annotations
@@ -21,6 +25,8 @@ from pathlib import Path
 from typing import Any
 
 import torch
+
+from trainers.integrity import IntegrityError, check_archive, check_digest, save_verified
 
 logger = logging.getLogger(__name__)
 
@@ -58,7 +64,7 @@ class Checkpoint:
 
 
 def save_checkpoint(path: str | os.PathLike, ckpt: Checkpoint) -> None:
-    """Write a checkpoint atomically: to a temp file in the same folder, then ``os.replace``.
+    """Write a checkpoint with its digest, atomically: to a temp file in the same folder, then ``os.replace``.
 
     Args:
         path: destination file.
@@ -78,14 +84,12 @@ def save_checkpoint(path: str | os.PathLike, ckpt: Checkpoint) -> None:
         "rng": ckpt.rng,
         "extra": ckpt.extra,
     }
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(payload, tmp)
-    os.replace(tmp, path)
+    save_verified(payload, path)
     logger.debug("wrote checkpoint %s", path)
 
 
 def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
-    """Read a checkpoint with the restricted unpickler.
+    """Read a checkpoint with the restricted unpickler, after checking its CRCs; then check its digest.
 
     Args:
         path: a file written by :func:`save_checkpoint`.
@@ -94,12 +98,16 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
         The checkpoint (tensors on the CPU).
 
     Raises:
-        CheckpointError: when the file is missing, unreadable, holds arbitrary objects,
-            or is not a qweb checkpoint of this version.
+        CheckpointError: when the file is missing, unreadable, corrupt (CRC or digest),
+            holds arbitrary objects, or is not a qweb checkpoint of this version.
     """
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"no checkpoint at {path}")
+    try:
+        check_archive(path)
+    except IntegrityError as exc:
+        raise CheckpointError(f"{path}: corrupt checkpoint: {exc}") from exc
     try:
         with warnings.catch_warnings():
             # A plain pickle makes torch warn about its protocol before refusing it.
@@ -121,6 +129,11 @@ def load_checkpoint(path: str | os.PathLike) -> Checkpoint:
         raise CheckpointError(
             f"{path}: checkpoint format version {payload.get('version')}, this code reads {CHECKPOINT_VERSION}"
         )
+    try:
+        if not check_digest(payload):
+            logger.debug("%s has no digest (written before digests); its CRCs checked out", path)
+    except IntegrityError as exc:
+        raise CheckpointError(f"{path}: corrupt checkpoint: {exc}") from exc
     missing = [k for k in _REQUIRED if k not in payload]
     if missing:
         raise CheckpointError(f"{path}: checkpoint lacks {', '.join(missing)}")

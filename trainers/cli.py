@@ -9,8 +9,11 @@ import logging
 import sys
 from collections.abc import Callable
 from pathlib import Path
+from typing import NoReturn
 
 from tqdm import tqdm
+
+from trainers.cli_types import element_cap, env_steps, episode_seed, nonneg_int, positive_int, probability, run_seed
 
 logger = logging.getLogger(__name__)
 
@@ -153,26 +156,23 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return run_demo(args)
 
 
-def _probability(text: str) -> float:
-    """An argparse type: a float within [0, 1]."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not 0.0 <= value <= 1.0:
-        raise argparse.ArgumentTypeError(f"must be within [0, 1], not {value}")
-    return value
-
-
 def _add_task_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--task", help="task id (see `qweb tasks`)")
     p.add_argument("--form", help="a user form page (HTML) to run instead of a task; needs --spec")
     p.add_argument("--spec", help="the form's JSON spec: instruction fields, goal, submit (docs/forms.md)")
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose refusals are one line (``qweb X: error: ...``, exit status 2), as the others are."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print one line and exit 2 (``--help`` shows the usage)."""
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
-    ap = argparse.ArgumentParser(prog="qweb", description="Train and evaluate QWeb agents on real web pages.")
+    ap = _Parser(prog="qweb", description="Train and evaluate QWeb agents on real web pages.")
     ap.add_argument("-v", "--verbose", action="store_true", help="log at INFO level")
     sub = ap.add_subparsers(dest="command", required=True)
 
@@ -186,10 +186,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--avoid-loops", action="store_true",
                    help="a checkpoint acts without repeating an action in a page state it has been in this episode "
                    "(on anyway when it was trained with --avoid-loops)")
-    p.add_argument("--episodes", type=int, default=100)
-    p.add_argument("--seed", type=int, default=0, help="episode i uses seed SEED+i")
-    p.add_argument("--element-cap", type=int, default=100)
-    p.add_argument("--warm-start-p", type=_probability, default=0.0, metavar="P",
+    p.add_argument("--episodes", type=positive_int, default=100, help="episodes to run (default: 100)")
+    p.add_argument("--seed", type=episode_seed, default=0, help="episode i uses seed SEED+i (default: 0)")
+    p.add_argument("--element-cap", type=element_cap, default=100, help="most DOM elements observed (default: 100)")
+    p.add_argument("--warm-start-p", type=probability, default=0.0, metavar="P",
                    help="start each episode warm-started: the oracle pre-solves each goal item with probability P "
                    "(the warm-start curriculum); success is also given by the share held at reset")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -197,17 +197,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("show", help="screenshot one episode's page")
     _add_task_arguments(p)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=episode_seed, default=0, help="the episode's seed (default: 0)")
     p.add_argument("--screenshot", required=True, help="PNG file to write")
-    p.add_argument("--oracle-steps", type=int, default=0, help="let the oracle act this many steps first")
+    p.add_argument("--oracle-steps", type=nonneg_int, default=0, help="let the oracle act this many steps first")
     p.set_defaults(func=cmd_show)
 
     p = sub.add_parser("demo", help="the quick-start main job: train, evaluate, record")
     p.add_argument("--task", default="enter-password")
-    p.add_argument("--steps", type=int, default=4000, help="training env steps")
-    p.add_argument("--out", default="runs/demo")
-    p.add_argument("--episodes", type=int, default=100, help="held-out evaluation episodes")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--steps", type=env_steps, default=4000, help="training env steps (default: 4000)")
+    p.add_argument("--out", default="runs/demo",
+                   help="demo folder: train/ (the run), eval.json, record/; a demo folder there is continued")
+    p.add_argument("--episodes", type=positive_int, default=100, help="held-out evaluation episodes (default: 100)")
+    p.add_argument("--seed", type=run_seed, default=0, help="the training run's seed (default: 0)")
     p.add_argument("train_args", nargs=argparse.REMAINDER, help="more `qweb train` options after --")
     p.set_defaults(func=cmd_demo)
 

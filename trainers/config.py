@@ -5,6 +5,10 @@ Field names follow Stable-Baselines3 (``learning_starts``, ``target_update_inter
 literal right below it); :func:`add_config_arguments` turns those into ``--option`` help,
 so the CLI and the config cannot drift apart. The whole config is saved in every
 checkpoint as ``dataclasses.asdict``.
+
+Every numeric field carries its range in its metadata (:func:`bounded`: ``ge``, ``gt``, ``le``),
+and each config's ``__post_init__`` checks it (:func:`check_ranges`), so a value out of range
+is refused alike from the CLI, the Python API or a checkpoint, before anything starts.
 """
 
 from __future__ import annotations
@@ -13,59 +17,115 @@ import argparse
 import ast
 import dataclasses
 import inspect
+import math
 import textwrap
 import typing
 from dataclasses import dataclass, field
 from typing import Any, Literal, TypeVar
 
+from trainers.seeding import MAX_RUN_SEED
+
 T = TypeVar("T")
+
+
+def bounded(default: Any, *, ge: float | None = None, gt: float | None = None, le: float | None = None,
+            **metadata: Any) -> Any:
+    """A dataclass field whose value must be finite and within the given bounds (``check_ranges``)."""
+    bounds = {k: v for k, v in (("ge", ge), ("gt", gt), ("le", le)) if v is not None}
+    return field(default=default, metadata={**metadata, **bounds})
+
+
+def describe_range(ge: float | None = None, gt: float | None = None, le: float | None = None) -> str:
+    """``within [0, 1]``, ``at least 1``, ``above 0``, ... (the words of a refusal and of ``--help``)."""
+    if le is not None and (ge is not None or gt is not None):
+        return f"within [{ge}, {le}]" if ge is not None else f"within ({gt}, {le}]"
+    if ge is not None:
+        return f"at least {ge}"
+    if gt is not None:
+        return f"above {gt}"
+    return f"at most {le}" if le is not None else "a finite number"
+
+
+def in_range(value: Any, ge: float | None = None, gt: float | None = None, le: float | None = None) -> bool:
+    """Whether ``value`` is a finite number within the bounds (NaN never is)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        return False
+    return (ge is None or value >= ge) and (gt is None or value > gt) and (le is None or value <= le)
+
+
+def check_ranges(config: Any) -> None:
+    """Refuse a field of ``config`` outside the range its metadata gives (an int field must hold an int).
+
+    Raises:
+        ValueError: one line naming the config, the field, its range, the value and the option.
+    """
+    label = type(config).__name__.removesuffix("Config").lower()
+    prefix = PREFIXES.get(type(config), "")
+    hints = typing.get_type_hints(type(config))
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        if typing.get_origin(hints[f.name]) is Literal and value not in typing.get_args(hints[f.name]):
+            choices = ", ".join(map(str, typing.get_args(hints[f.name])))
+            raise ValueError(f"{label} {f.name} must be one of {choices}, not {value!r} ({_flag(prefix, f)})")
+        if hints[f.name] is bool and not isinstance(value, bool):
+            raise ValueError(f"{label} {f.name} must be true or false, not {value!r} ({_flag(prefix, f)})")
+        bounds = {k: f.metadata[k] for k in ("ge", "gt", "le") if k in f.metadata}
+        if not bounds:
+            continue
+        value = getattr(config, f.name)
+        if f.type in ("int", int) and (isinstance(value, bool) or not isinstance(value, int)):
+            raise ValueError(f"{label} {f.name} must be an integer, not {value!r} ({_flag(prefix, f)})")
+        if not in_range(value, **bounds):
+            raise ValueError(f"{label} {f.name} must be {describe_range(**bounds)}, not {value!r} ({_flag(prefix, f)})")
 
 
 @dataclass(frozen=True)
 class DQNConfig:
     """Hyper-parameters of the DQN learner (paper Algorithm 2, SB3 names)."""
 
-    learning_rate: float = 1e-3
+    learning_rate: float = bounded(1e-3, gt=0, le=1)
     """Adam step size."""
-    final_learning_rate: float = 0.0
+    final_learning_rate: float = bounded(0.0, ge=0, le=1)
     """Step size a linear decay from lr_decay_start reaches (0 = constant learning_rate)."""
-    lr_decay_start: int = 0
+    lr_decay_start: int = bounded(0, ge=0)
     """Env step where the decay to final_learning_rate begins."""
-    lr_decay_steps: int = 0
+    lr_decay_steps: int = bounded(0, ge=0)
     """Steps the decay lasts before the step size holds (0: until the run's --steps; a resume keeps past rates)."""
     lr_corners: str = ""
     """After the decay, STEP:RATE corners (comma or space apart) the step size runs through linearly, then holds."""
-    buffer_size: int = 25_000
+    buffer_size: int = bounded(25_000, ge=1, le=2_000_000)
     """Replay buffer capacity in transitions (the paper's 25000)."""
-    learning_starts: int = 200
+    learning_starts: int = bounded(200, ge=0)
     """Env steps collected before the first gradient step."""
-    batch_size: int = 32
+    batch_size: int = bounded(32, ge=1, le=65_536)
     """Transitions per gradient step."""
-    gamma: float = 0.9
+    gamma: float = bounded(0.9, ge=0, le=1)
     """Discount factor of the TD target (0.9 widens the gap between the right action and a no-op)."""
-    n_steps: int = 1
+    n_steps: int = bounded(1, ge=1, le=1000)
     """Steps per return in the TD target (1 = one-step DQN as in the paper)."""
-    value_clip: float = 0.0
+    value_clip: float = bounded(0.0, ge=0)
     """Clamp bootstrapped next values to [-value_clip, value_clip] (0 = off; 1 bounds them by the +1 success reward)."""
-    train_freq: int = 1
+    train_freq: int = bounded(1, ge=1)
     """Env steps between two rounds of gradient steps."""
-    gradient_steps: int = 1
+    gradient_steps: int = bounded(1, ge=1, le=1000)
     """Gradient steps per round."""
-    target_update_interval: int = 1
+    target_update_interval: int = bounded(1, ge=1)
     """Env steps between target network syncs."""
-    tau: float = 0.01
+    tau: float = bounded(0.01, gt=0, le=1)
     """Polyak coefficient of the target sync (1.0 = hard copy)."""
-    max_grad_norm: float = 10.0
+    max_grad_norm: float = bounded(10.0, gt=0)
     """Gradient clipping threshold (global L2 norm)."""
     exploration: Literal["epsilon", "softmax"] = "epsilon"
     """Behaviour policy: sample from the Q distribution (Algorithm 2) or epsilon-greedy."""
-    exploration_initial_eps: float = 1.0
+    exploration_initial_eps: float = bounded(1.0, ge=0, le=1)
     """Epsilon at step 0 (epsilon mode)."""
-    exploration_final_eps: float = 0.05
+    exploration_final_eps: float = bounded(0.05, ge=0, le=1)
     """Epsilon after the decay (epsilon mode)."""
-    exploration_fraction: float = 0.3
+    exploration_fraction: float = bounded(0.3, ge=0)
     """Share of the run over which epsilon decays linearly (of the --steps it was started with; a resume keeps it)."""
-    temperature: float = 1.0
+    exploration_steps: int = bounded(0, ge=0)
+    """Env steps over which epsilon decays linearly, absolute (0: exploration_fraction of the run's first --steps)."""
+    temperature: float = bounded(1.0, gt=0)
     """Softmax temperature of the behaviour policy (softmax mode)."""
     greedy: Literal["composite", "hierarchical"] = "composite"
     """Greedy action: argmax of the composite Q (what the max target assumes) or level by level (paper section 3)."""
@@ -75,25 +135,33 @@ class DQNConfig:
     """Never take, within an episode, an action already taken in the same page state (acting only; implies avoid_noops)."""
     double_q: bool = True
     """Pick next actions with the online net, value them with the target net."""
-    eval_interval: int = 1000
+    eval_interval: int = bounded(1000, ge=0)
     """Env steps between greedy evaluations (0 = only at the end)."""
-    eval_episodes: int = 20
+    eval_episodes: int = bounded(20, ge=1, le=100_000)
     """Held-out episodes per evaluation."""
-    checkpoint_interval: int = 1000
+    checkpoint_interval: int = bounded(1000, ge=0)
     """Env steps between checkpoints (written at the next episode end)."""
-    log_interval: int = 100
+    log_interval: int = bounded(100, ge=1)
     """Env steps between metric lines."""
-    seed: int = 0
+    seed: int = bounded(0, ge=0, le=MAX_RUN_SEED - 1)
     """Run seed: training seeds, network init, exploration and replay sampling."""
-    torch_threads: int = 1
+    torch_threads: int = bounded(1, ge=1, le=256)
     """Intra-op threads of torch; 1 is far faster for this small net next to a browser."""
-    num_envs: int = 1
+    num_envs: int = bounded(1, ge=1, le=64)
     """Pages stepped together in one browser while collecting (one batched forward pass acts for all)."""
 
     def __post_init__(self) -> None:
+        """Refuse values out of range, a malformed lr_corners, and a start of learning before any transition."""
         from trainers.schedules import lr_corners  # schedules imports this module
 
+        check_ranges(self)
         lr_corners(self)  # a malformed --lr-corners is refused before any training starts
+        # The first update samples the buffer: it must hold a transition by then, and an n-step
+        # transition of env 0 is stored at the global step (n_steps - 1) * num_envs + 1 at the latest.
+        first = (self.n_steps - 1) * self.num_envs + 1
+        if max(self.learning_starts, 1) < first:
+            raise ValueError(f"dqn learning_starts must be at least (n_steps - 1) * num_envs + 1 = {first}, not "
+                             f"{self.learning_starts} (--learning-starts): the replay buffer is empty before that")
 
 
 @dataclass(frozen=True)
@@ -102,8 +170,12 @@ class RewardConfig:
 
     augment: bool = field(default=False, metadata={"flag": "--augment-reward"})
     """Add gamma * (potential' - potential) to every step's reward."""
-    gamma: float = 0.9
+    gamma: float = bounded(0.9, ge=0, le=1)
     """Scale of the potential difference; keep it equal to the DQN gamma (Ng et al. 1999)."""
+
+    def __post_init__(self) -> None:
+        """Refuse values out of range."""
+        check_ranges(self)
 
 
 @dataclass(frozen=True)
@@ -112,30 +184,27 @@ class CurriculumConfig:
 
     kind: Literal["none", "warm-start", "goal-sim"] = field(default="none", metadata={"flag": "--curriculum"})
     """none, warm-start (Algorithm 1) or goal-sim (goal simulation)."""
-    initial_p: float = 0.85
+    initial_p: float = bounded(0.85, ge=0, le=1)
     """Warm-start: probability that the oracle pre-solves each goal item at step 0."""
-    decay_steps: int = 5000
+    decay_steps: int = bounded(5000, ge=0)
     """Env steps over which p decays to 0 (warm-start) or K grows to all goal items (goal-sim)."""
     p_decay: Literal["linear", "geometric"] = "linear"
     """Warm-start: p falls linearly, or by a constant factor per env step (Algorithm 1) to final_p."""
-    final_p: float = 0.05
+    final_p: float = bounded(0.05, ge=0, le=1)
     """Warm-start, geometric decay: p at decay_steps, after which p is 0 (the original task)."""
     subgoal_instruction: Literal["subset", "full"] = "subset"
     """Goal-sim: the agent sees the sub-goal's instruction fields only (subset) or all (full)."""
-    mix_share: float = 0.0
+    mix_share: float = bounded(0.0, ge=0, le=1)
     """Share of episodes from mix_start on that keep the curriculum at a level drawn uniformly."""
-    mix_start: int = 0
+    mix_start: int = bounded(0, ge=0)
     """Env step from which mix_share applies; 0: where the ramp ends (decay_steps)."""
 
     def __post_init__(self) -> None:
-        for name in ("initial_p", "mix_share"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ValueError(f"curriculum {name} must be within [0, 1], not {getattr(self, name)}")
+        """Refuse values out of range, and a geometric decay that cannot reach final_p."""
+        check_ranges(self)
         if self.p_decay == "geometric" and not 0.0 < self.final_p <= self.initial_p:
             raise ValueError(f"curriculum final_p must be within (0, initial_p={self.initial_p}] for the "
                              f"geometric decay, not {self.final_p}")
-        if self.mix_start < 0 or self.decay_steps < 0:
-            raise ValueError("curriculum decay_steps and mix_start must be 0 or more")
 
 
 # Each config class has its own option prefix so that names never collide
@@ -218,7 +287,9 @@ def add_config_arguments(
             kwargs["type"] = tp
         else:
             continue
-        kwargs["help"] = f"{help_text} (default: {default})" if help_text else f"(default: {default})"
+        bounds = {k: f.metadata[k] for k in ("ge", "gt", "le") if k in f.metadata}
+        shown = f"default: {default}" + (f"; {describe_range(**bounds)}" if bounds else "")
+        kwargs["help"] = f"{help_text} ({shown})" if help_text else f"({shown})"
         parser.add_argument(_flag(prefix, f), **kwargs)
 
 

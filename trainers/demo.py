@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 from trainers.seeding import EVAL_SEED_BASE as EVAL_SEED  # held out from every run's training seeds
 
@@ -16,31 +15,38 @@ from trainers.seeding import EVAL_SEED_BASE as EVAL_SEED  # held out from every 
 def run_demo(args: argparse.Namespace) -> int:
     """Train, evaluate and record; returns the exit status."""
     from browser_env import make_env
+    from browser_env.tasks import get_task
     from trainers.cli import build_parser
     from trainers.evaluate import make_checkpoint_policy
+    from trainers.out_folder import claim_out_folder
     from trainers.record import record
     from trainers.rollout import run_episodes
     from trainers.train_cli import run_train
 
-    out = Path(args.out)
-    train_dir = out / "train"
-    train_argv = ["train", "--task", args.task, "--steps", str(args.steps), "--out", str(train_dir), "--seed", str(args.seed)]
-    if (train_dir / "checkpoint.pt").exists():
-        train_argv.append("--resume")
+    get_task(args.task)
     extra = list(args.train_args or [])
     if extra[:1] == ["--"]:
         extra = extra[1:]
-    train_args = build_parser().parse_args(train_argv + extra)
-    run_train(train_args)
-    policy = make_checkpoint_policy(train_dir / "checkpoint.pt")
-    env = make_env(args.task)
-    try:
-        result = run_episodes(env, policy, args.episodes, EVAL_SEED)
-        result["policy"] = str(train_dir / "checkpoint.pt")
-        (out / "eval.json").write_text(json.dumps(result, indent=1))
-        record(env, policy, 1, out / "record", seed=EVAL_SEED)
-    finally:
-        env.close()
+    # A demo folder is the demo's own: running the demo again continues its run and replaces its
+    # recording; a folder that is no demo is refused (trainers.out_folder).
+    with claim_out_folder(args.out, "demo", resume=True) as out:
+        train_dir = out / "train"
+        train_argv = ["train", "--task", args.task, "--steps", str(args.steps), "--out", str(train_dir),
+                      "--seed", str(args.seed)]
+        # Continue the run, or start it again where an earlier demo stopped before its first checkpoint.
+        train_argv.append("--resume" if (train_dir / "checkpoint.pt").exists() else "--overwrite")
+        train_args = build_parser().parse_args(train_argv + extra)
+        run_train(train_args)
+        policy = make_checkpoint_policy(train_dir / "checkpoint.pt")
+        with claim_out_folder(out / "record", "record", overwrite=True) as record_dir:
+            env = make_env(args.task)
+            try:
+                result = run_episodes(env, policy, args.episodes, EVAL_SEED)
+                result["policy"] = str(train_dir / "checkpoint.pt")
+                (out / "eval.json").write_text(json.dumps(result, indent=1))
+                record(env, policy, 1, record_dir, seed=EVAL_SEED)
+            finally:
+                env.close()
     print(
         f"{args.task}: greedy success {result['success_rate']:.3f} over {result['episodes']} held-out episodes "
         f"(seeds {EVAL_SEED}..); eval {out / 'eval.json'}, curve {train_dir / 'learning_curve.png'}, "

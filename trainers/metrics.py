@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 import math
 import os
 import time
@@ -12,17 +13,28 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+logger = logging.getLogger(__name__)
+
+TENSORBOARD_DIR = "tb"
+"""Folder of a run that holds its TensorBoard event files (``tensorboard --logdir RUN/tb``)."""
+
 
 class MetricsWriter:
     """Appends one JSON object per line; keys are namespaced (``rollout/success_rate``).
+
+    When the ``tensorboard`` package is installed (the ``tensorboard`` extra), every numeric
+    value also goes to TensorBoard event files in ``tb/`` beside ``metrics.jsonl``, under the
+    same tag, so ``tensorboard --logdir runs/`` shows the curves of every run.
 
     Args:
         path: the ``metrics.jsonl`` file.
         resume_step: when resuming, lines logged after this step (written after the
             checkpoint the run resumes from) are dropped first; None starts a new file.
+            TensorBoard drops its events after that step the same way (``purge_step``).
+        tensorboard: write event files when the package is there (False: never).
     """
 
-    def __init__(self, path: str | os.PathLike, resume_step: int | None = None) -> None:
+    def __init__(self, path: str | os.PathLike, resume_step: int | None = None, tensorboard: bool = True) -> None:
         """Open (and trim, on resume) the file."""
         self.path = Path(path)
         if resume_step is None or not self.path.exists():
@@ -32,12 +44,35 @@ class MetricsWriter:
             tmp = self.path.with_name(self.path.name + ".tmp")
             tmp.write_text("".join(json.dumps(line) + "\n" for line in kept))
             os.replace(tmp, self.path)
+        self._tb = _tensorboard_writer(self.path.parent / TENSORBOARD_DIR, resume_step) if tensorboard else None
 
     def write(self, global_step: int, values: dict[str, Any]) -> None:
         """Append one line with ``global_step`` and the given values (NaN becomes null)."""
         clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in values.items()}
         with self.path.open("a") as fh:
             fh.write(json.dumps({"global_step": int(global_step), **clean}) + "\n")
+        if self._tb is not None:
+            for key, value in clean.items():
+                if isinstance(value, (int, float)) and not isinstance(value, bool):
+                    self._tb.add_scalar(key, value, int(global_step))
+            self._tb.flush()
+
+    def close(self) -> None:
+        """Close the TensorBoard writer (the JSON lines need no closing). Safe twice."""
+        if self._tb is not None:
+            self._tb.close()
+            self._tb = None
+
+
+def _tensorboard_writer(folder: Path, resume_step: int | None) -> Any:
+    """A ``SummaryWriter`` on ``folder``, or None when TensorBoard is not installed."""
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError:  # the optional extra is absent: metrics.jsonl and the PNG remain
+        logger.debug("tensorboard not installed; no event files")
+        return None
+    # purge_step: a resumed run hides the events an interrupted run logged after its checkpoint.
+    return SummaryWriter(str(folder), purge_step=None if resume_step is None else resume_step + 1)
 
 
 def read_metrics(path: str | os.PathLike) -> list[dict[str, Any]]:

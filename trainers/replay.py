@@ -9,7 +9,8 @@ string, read back with ``torch.load(weights_only=True)``: no object is ever unpi
 Observations are flattened field by field (:func:`pack_records`): each tensor field of
 all observations is concatenated into one 1-D tensor plus a shape table, other fields
 (lists of refs, ints) go into the JSON metadata. An observation shared by two transitions
-(``next_obs`` of step t is ``obs`` of step t+1) is stored once.
+(``next_obs`` of step t is ``obs`` of step t+1) is stored once. The file carries a digest and
+its CRCs are checked before it is read (``trainers.integrity``), as a checkpoint's are.
 """
 
 from __future__ import annotations
@@ -24,6 +25,8 @@ from typing import Any
 
 import numpy as np
 import torch
+
+from trainers.integrity import IntegrityError, check_archive, check_digest, save_verified
 
 REPLAY_FORMAT = "qweb-replay"
 REPLAY_VERSION = 1
@@ -281,22 +284,25 @@ class ReplayBuffer:
         self.rng.bit_generator.state = meta["rng"]
 
     def save(self, path: str | os.PathLike) -> None:
-        """Write the buffer atomically (temp file, then ``os.replace``)."""
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp")
-        torch.save(self.state_dict(), tmp)
-        os.replace(tmp, path)
+        """Write the buffer with its digest, atomically (temp file, then ``os.replace``)."""
+        save_verified(self.state_dict(), Path(path))
 
     def load(self, path: str | os.PathLike, obs_cls: type) -> None:
         """Restore from a file written by :meth:`save`.
 
         Raises:
-            ReplayFormatError: when the file cannot be read safely or does not match.
+            ReplayFormatError: when the file cannot be read safely, is corrupt (CRC or digest)
+                or does not match.
         """
         try:
+            check_archive(path)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # torch warns about plain pickles before refusing them
                 state = torch.load(path, map_location="cpu", weights_only=True)
+            if isinstance(state, dict):
+                check_digest(state)
+        except IntegrityError as exc:
+            raise ReplayFormatError(f"corrupt replay file {path}: {exc}") from exc
         except Exception as exc:  # noqa: BLE001 - torch raises many types for bad files
             raise ReplayFormatError(f"cannot read replay file {path}: {str(exc).splitlines()[0]}") from exc
         self.load_state_dict(state, obs_cls)

@@ -34,8 +34,12 @@ def linear_schedule(start: float, end: float, duration: int, step: int) -> float
 
 
 def exploration_eps(config: DQNConfig, total_steps: int, step: int) -> float:
-    """Epsilon of the epsilon-greedy behaviour policy (SB3 ``exploration_fraction``)."""
-    duration = int(config.exploration_fraction * total_steps)
+    """Epsilon of the epsilon-greedy behaviour policy.
+
+    It decays linearly over ``exploration_steps`` env steps (absolute, as presets give it), or
+    when that is 0 over SB3's ``exploration_fraction`` of ``total_steps``.
+    """
+    duration = config.exploration_steps or int(config.exploration_fraction * total_steps)
     return linear_schedule(config.exploration_initial_eps, config.exploration_final_eps, duration, step)
 
 

@@ -1,15 +1,20 @@
 """The one seeding helper of the trainers, plus RNG state capture for ``--resume``.
 
-Seed scheme (documented here once, used by ``dqn`` and ``evaluate``):
+Seed scheme: three blocks of page seeds, defined here once and disjoint for every legal
+run seed by construction (the field's protocol: train, choose on validation, test once).
 
-- training episode ``i`` of a run with seed ``S`` resets the env with page seed
+- **training**: episode ``i`` of a run with seed ``S`` resets the env with page seed
   ``S * 1_000_000 + i`` (``S`` in ``[0, 1000)``, at most a million episodes a run), so
-  runs with different seeds never share an episode;
-- the periodic greedy evaluation uses the fixed held-out block ``EVAL_SEED_BASE + j``
-  (``j < eval_episodes``), above every training seed: the same episodes for every
-  evaluation of every run, so curves are comparable, and never seen in training.
+  runs with different seeds never share an episode; the block is ``[0, 1e9)``;
+- **validation**: ``VALIDATION_SEED_BASE + j``, ``[1e9, 2e9)``: the periodic greedy
+  evaluations, ``best.pt``, early stopping and every tuning choice. The same episodes for
+  every evaluation of every run, so curves are comparable, and never seen in training;
+- **test**: ``TEST_SEED_BASE + j``, ``[2e9, 2**31 - 1)``: read once, by a benchmark, after
+  training. Nothing in training reads it; ``qweb eval`` defaults to it.
 
-Page seeds stay below 2**31 (the env draws its own in ``[0, 2**31 - 1)``).
+Page seeds stay below 2**31 (the env draws its own in ``[0, 2**31 - 1)``). Results made
+before this scheme tested on ``10_000_000..``, which is run seed 10's training block;
+their files say so (``LEGACY_TEST_SEED_BASE``).
 """
 
 from __future__ import annotations
@@ -23,7 +28,13 @@ import torch
 
 TRAIN_SEED_STRIDE = 1_000_000
 MAX_RUN_SEED = 1000
-EVAL_SEED_BASE = 1_000_000_000
+VALIDATION_SEED_BASE = 1_000_000_000
+TEST_SEED_BASE = 2_000_000_000
+MAX_PAGE_SEED = 2**31 - 1
+EVAL_SEED_BASE = VALIDATION_SEED_BASE
+"""The periodic evaluations' block (the validation block; the older name)."""
+LEGACY_TEST_SEED_BASE = 10_000_000
+"""Where results made before the three-block scheme were tested (inside run seed 10's training block)."""
 
 
 def train_seed(run_seed: int, episode: int) -> int:
@@ -35,9 +46,34 @@ def train_seed(run_seed: int, episode: int) -> int:
     return run_seed * TRAIN_SEED_STRIDE + episode
 
 
-def eval_seed(index: int) -> int:
-    """Page seed of held-out evaluation episode ``index`` (disjoint from all training seeds)."""
-    return EVAL_SEED_BASE + index
+def validation_seed(index: int) -> int:
+    """Page seed of validation episode ``index`` (disjoint from all training and test seeds)."""
+    if not 0 <= index < TEST_SEED_BASE - VALIDATION_SEED_BASE:
+        raise ValueError(f"validation episode index must be in [0, {TEST_SEED_BASE - VALIDATION_SEED_BASE}), got {index}")
+    return VALIDATION_SEED_BASE + index
+
+
+eval_seed = validation_seed
+"""The periodic evaluations' seeds (the older name of :func:`validation_seed`)."""
+
+
+def test_seed(index: int) -> int:
+    """Page seed of test episode ``index`` (disjoint from all training and validation seeds)."""
+    if not 0 <= index < MAX_PAGE_SEED - TEST_SEED_BASE:
+        raise ValueError(f"test episode index must be in [0, {MAX_PAGE_SEED - TEST_SEED_BASE}), got {index}")
+    return TEST_SEED_BASE + index
+
+
+test_seed.__test__ = False  # a helper, not a pytest test
+
+
+def seed_block(seed: int) -> str:
+    """Which block a page seed falls in: ``training``, ``validation`` or ``test``."""
+    if not 0 <= seed < MAX_PAGE_SEED:
+        raise ValueError(f"page seeds are in [0, {MAX_PAGE_SEED}), got {seed}")
+    if seed < VALIDATION_SEED_BASE:
+        return "training"
+    return "validation" if seed < TEST_SEED_BASE else "test"
 
 
 def seed_everything(seed: int) -> tuple[torch.Generator, np.random.Generator]:

@@ -10,18 +10,20 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shutil
 import sys
 from pathlib import Path
 
 from agent import QWebConfig
+from trainers.cli_types import element_cap, env_steps, episode_seed, int_in
 from trainers.config import CurriculumConfig, DQNConfig, RewardConfig, add_config_arguments, config_from_args
 from trainers.evaluate import GreedyPolicy, make_checkpoint_policy
+from trainers.out_folder import OVERWRITE_HELP, check_writable, claim_out_folder
 
 __all__ = [
     "add_record_arguments",
     "add_train_arguments",
     "build_configs",
+    "check_writable",
     "make_checkpoint_policy",
     "run_record",
     "run_train",
@@ -41,14 +43,15 @@ def _add(parser: argparse.ArgumentParser, flag: str, **kwargs: object) -> None:
 def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``qweb train`` (those already on ``parser`` are left alone)."""
     _add(parser, "--task", required=True, help="task name, e.g. enter-text")
-    _add(parser, "--steps", type=int, default=10_000, help="env steps to train in total (default: 10000)")
+    _add(parser, "--steps", type=env_steps, default=10_000, help="env steps to train in total (default: 10000)")
     _add(parser, "--out", required=True, help="run folder (metrics.jsonl, checkpoint.pt, learning_curve.png)")
     _add(parser, "--resume", action="store_true", help="continue the run in --out from its checkpoint.pt")
+    _add(parser, "--overwrite", action="store_true", help=OVERWRITE_HELP)
     _add(parser, "--init-from", default=None, metavar="CKPT",
          help="start a new run from CKPT's vocabulary and weights (counters, replay and optimizer fresh); the "
               "config may add inputs or parts (such as --shallow-context), which start at zero weight; "
               "with --resume it must name the run's own CKPT")
-    _add(parser, "--element-cap", type=int, default=100, help="most DOM elements observed (default: 100)")
+    _add(parser, "--element-cap", type=element_cap, default=100, help="most DOM elements observed (default: 100)")
     _add(parser, "--no-progress", action="store_true", help="hide the progress bar")
     _add(parser, "--trainer", choices=["dqn", "meta"], default="dqn",
          help="dqn: the task's own instructions and rewards; meta: MetaQWeb, tasks made by RRND and a frozen "
@@ -76,26 +79,6 @@ def build_configs(args: argparse.Namespace) -> tuple[QWebConfig, DQNConfig, Rewa
     )
 
 
-def check_writable(out: Path, need_bytes: int = 50 * 2**20) -> None:
-    """Fail before training when the run folder cannot be written or the disk is nearly full.
-
-    Raises:
-        ValueError: saying what is wrong with the folder.
-    """
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".write-test"
-        probe.write_bytes(b"ok")
-        probe.unlink()
-    except OSError as exc:
-        raise ValueError(f"--out {out} is not a writable folder: {exc.strerror or exc}") from exc
-    free = shutil.disk_usage(out).free
-    if free < need_bytes:
-        raise ValueError(
-            f"--out {out}: only {free // 2**20} MiB free on its disk; checkpoints need at least {need_bytes // 2**20} MiB"
-        )
-
-
 def run_train(args: argparse.Namespace) -> int:
     """Train; print the final evaluation. Returns the exit status."""
     from browser_env.tasks import get_task
@@ -106,12 +89,6 @@ def run_train(args: argparse.Namespace) -> int:
     init_from = getattr(args, "init_from", None)
     if init_from and not args.resume and not os.path.exists(init_from):
         raise ValueError(f"--init-from: no checkpoint at {init_from}")
-    out = Path(args.out)
-    if not args.resume and (out / "checkpoint.pt").exists():
-        raise ValueError(f"{out} already holds a run; pass --resume to continue it or choose another --out")
-    if args.resume and not (out / "checkpoint.pt").exists():
-        raise ValueError(f"--resume: {out} holds no checkpoint.pt to continue; drop --resume to start a run")
-    check_writable(out)
     trainer_cls, extra = Trainer, ()
     if getattr(args, "trainer", "dqn") == "meta":
         from trainers.meta import MetaTrainer
@@ -119,6 +96,15 @@ def run_train(args: argparse.Namespace) -> int:
         if not args.inet or not os.path.exists(args.inet):
             raise ValueError("--trainer meta needs --inet CKPT, an existing INET checkpoint (qweb train-inet)")
         trainer_cls, extra = MetaTrainer, (args.inet,)
+    # The folder is checked, marked and locked for the whole run (trainers.out_folder).
+    with claim_out_folder(args.out, "train", resume=args.resume, overwrite=getattr(args, "overwrite", False)) as out:
+        return _train_in(args, out, trainer_cls, extra, (model_cfg, dqn_cfg, reward_cfg, curriculum_cfg), init_from)
+
+
+def _train_in(args: argparse.Namespace, out: Path, trainer_cls: type, extra: tuple, configs: tuple,
+              init_from: str | None) -> int:
+    """``run_train`` inside its claimed run folder."""
+    model_cfg, dqn_cfg, reward_cfg, curriculum_cfg = configs
     trainer = trainer_cls(
         args.task,
         *extra,
@@ -164,10 +150,13 @@ def add_record_arguments(parser: argparse.ArgumentParser) -> None:
     _add(parser, "--policy", required=True, help="oracle, random, or a checkpoint path")
     _add(parser, "--avoid-loops", action="store_true",
          help="a checkpoint acts without repeating an action in a page state it has been in this episode")
-    _add(parser, "--episodes", type=int, default=3, help="episodes to record (default: 3)")
-    _add(parser, "--out", required=True, help="output folder")
-    _add(parser, "--seed", type=int, default=0, help="episode i uses seed SEED+i (default: 0)")
-    _add(parser, "--element-cap", type=int, default=100, help="most DOM elements observed (default: 100)")
+    _add(parser, "--episodes", type=int_in(ge=1, le=1000), default=3, help="episodes to record (default: 3)")
+    _add(parser, "--out", required=True, help="output folder (index.html and one episode_NNN folder per episode)")
+    _add(parser, "--overwrite", action="store_true",
+         help="replace the recording already in --out: the files qweb wrote there are deleted first, any other file "
+         "is left alone")
+    _add(parser, "--seed", type=episode_seed, default=0, help="episode i uses seed SEED+i (default: 0)")
+    _add(parser, "--element-cap", type=element_cap, default=100, help="most DOM elements observed (default: 100)")
 
 
 def _record_policy(spec: str, avoid_loops: bool = False) -> object:
@@ -179,14 +168,17 @@ def _record_policy(spec: str, avoid_loops: bool = False) -> object:
 def run_record(args: argparse.Namespace) -> int:
     """Record episodes with screenshots, traces and HTML reports. Returns the exit status."""
     from browser_env import make_env
+    from browser_env.tasks import get_task
     from trainers.record import record
 
+    get_task(args.task)  # an unknown task is refused before the folder is touched
     policy = _record_policy(args.policy, getattr(args, "avoid_loops", False))
-    env = make_env(args.task, element_cap=getattr(args, "element_cap", 100))
-    try:
-        results = record(env, policy, args.episodes, args.out, seed=args.seed)
-    finally:
-        env.close()
+    with claim_out_folder(args.out, "record", overwrite=getattr(args, "overwrite", False)) as out:
+        env = make_env(args.task, element_cap=getattr(args, "element_cap", 100))
+        try:
+            results = record(env, policy, args.episodes, out, seed=args.seed)
+        finally:
+            env.close()
     wins = sum(r["success"] for r in results)
     kind = "greedy checkpoint" if isinstance(policy, GreedyPolicy) else args.policy
     print(f"{args.task}: recorded {len(results)} episodes of {kind} ({wins} successes) in {args.out}")

@@ -109,3 +109,29 @@ def fake_obs():
         return env.reset(seed=seed)[0]
 
     return make
+
+
+def flip_bit_in_tensor_data(path, member_part: str = "/data/") -> str:
+    """Flip one bit in the middle of the largest tensor stored in the torch zip ``path``.
+
+    Returns the name of the zip member changed. The byte offset is found from the member's
+    local header (30 bytes, then its name and extra field), so only tensor bytes change.
+    """
+    import struct
+    import zipfile
+    from pathlib import Path
+
+    with zipfile.ZipFile(path) as archive:
+        info = max((i for i in archive.infolist() if member_part in i.filename), key=lambda i: i.file_size)
+    data = bytearray(Path(path).read_bytes())
+    name_len, extra_len = struct.unpack_from("<HH", data, info.header_offset + 26)
+    start = info.header_offset + 30 + name_len + extra_len
+    data[start + info.file_size // 2] ^= 0x10
+    Path(path).write_bytes(bytes(data))
+    return info.filename
+
+
+@pytest.fixture
+def flip_tensor_bit():
+    """``flip_bit_in_tensor_data`` as a fixture."""
+    return flip_bit_in_tensor_data

@@ -128,3 +128,82 @@ def test_config_task_and_vocabulary_mismatches_are_refused(tmp_path, fake_obs):
     with pytest.raises(CheckpointError, match="vocabulary mismatch"):
         check_compatible(ckpt, vocab=other.to_dict())
     assert issubclass(CheckpointError, ValueError)
+
+
+def test_a_flipped_bit_in_a_tensor_is_refused(tmp_path, fake_obs, flip_tensor_bit):
+    path, _, _ = make(tmp_path, fake_obs)
+    load_policy(path)  # intact: loads
+    member = flip_tensor_bit(path)
+    for load in (load_checkpoint, load_policy, make_checkpoint_policy):
+        with pytest.raises(CheckpointError, match="corrupt checkpoint") as info:
+            load(path)
+        assert str(path) in str(info.value) and member in str(info.value) and "\n" not in str(info.value)
+
+
+def test_changed_weights_under_valid_crcs_fail_the_digest(tmp_path, fake_obs):
+    # What an edit (or a tool that rewrites the zip) does: every CRC is right, the weights are not.
+    path, _, _ = make(tmp_path, fake_obs)
+    payload = torch.load(path, weights_only=True)
+    assert len(payload["digest"]) == 64
+    payload["model"]["embedding.weight"][3, 0] += 1e-3
+    torch.save(payload, path)
+    with pytest.raises(CheckpointError, match="do not match the digest"):
+        load_checkpoint(path)
+    path, _, _ = make(tmp_path, fake_obs)
+    payload = torch.load(path, weights_only=True)
+    payload["counters"]["global_step"] = 6  # a plain value is covered as well
+    torch.save(payload, path)
+    with pytest.raises(CheckpointError, match="do not match the digest"):
+        load_checkpoint(path)
+
+
+def test_a_checkpoint_without_digest_still_loads_by_its_crcs(tmp_path, fake_obs, flip_tensor_bit):
+    path, _, _ = make(tmp_path, fake_obs)
+    payload = torch.load(path, weights_only=True)
+    del payload["digest"]  # as written before digests existed
+    torch.save(payload, path)
+    assert load_checkpoint(path).counters == {"global_step": 5, "episodes": 2}
+    flip_tensor_bit(path)
+    with pytest.raises(CheckpointError, match="fails its CRC check"):
+        load_checkpoint(path)
+
+
+@pytest.mark.parametrize("field, value", [("vocab_size", 10**13), ("vocab_size", 10**7), ("embedding_dim", 10**9),
+                                          ("hidden_dim", 2 * 10**6), ("max_fields", 10**8), ("attr_tokens", 10**8)])
+def test_a_crafted_model_size_is_refused_before_anything_is_built(tmp_path, fake_obs, monkeypatch, field, value):
+    path, _, _ = make(tmp_path, fake_obs, saved_model_config=CFG)
+    ckpt = load_checkpoint(path)
+    ckpt.configs["model"][field] = value  # saved through save_checkpoint: the digest is right
+    save_checkpoint(path, ckpt)
+
+    def no_network(*args, **kwargs):
+        raise AssertionError("a network was built from the crafted config")
+
+    monkeypatch.setattr(QWeb, "__init__", no_network)
+    with pytest.raises(CheckpointError, match=f"{field} must be"):
+        load_policy(path)
+
+
+@pytest.mark.parametrize("kwargs", [{"vocab_size": 10**13}, {"vocab_size": 1}, {"embedding_dim": 0},
+                                    {"vocab_size": 1_000_000, "embedding_dim": 1024}, {"vocab_size": 2.5e4},
+                                    {"shallow_context": 10**6}, {"min_word_count": 0}])
+def test_model_config_refuses_sizes_out_of_range(kwargs):
+    with pytest.raises(ValueError, match="must be"):
+        QWebConfig(**kwargs)
+
+
+def test_a_crafted_inet_size_is_refused_before_anything_is_built(tmp_path, monkeypatch):
+    from agent.inet import INETConfig
+    from trainers.inet_trainer import load_inet
+
+    path = tmp_path / "inet.pt"
+    save_checkpoint(path, Checkpoint(task="t", model={}, target={}, optimizer={}, vocab=Vocabulary(10).to_dict(),
+                                     configs={"model": dataclasses.asdict(INETConfig(vocab_size=10**13))},
+                                     counters={"global_step": 1}, extra={"kind": "inet"}))
+
+    def no_network(*args, **kwargs):
+        raise AssertionError("a network was built from the crafted config")
+
+    monkeypatch.setattr(QWeb, "__init__", no_network)
+    with pytest.raises(CheckpointError, match="vocab_size must be"):
+        load_inet(path)

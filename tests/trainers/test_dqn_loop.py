@@ -178,6 +178,25 @@ def test_best_checkpoint_holds_the_best_evaluation_and_survives_resume(tmp_path)
     assert load_checkpoint(tmp_path / "best.pt").counters["global_step"] == chosen_step
 
 
+@pytest.fixture(scope="module")
+def finished_run(tmp_path_factory):
+    """A short run's folder (checkpoint.pt, replay.pt and best.pt), made once; tests copy it."""
+    out = tmp_path_factory.mktemp("finished") / "run"
+    trainer(out, 60).run()
+    return out
+
+
+@pytest.mark.parametrize("name", ["checkpoint.pt", "replay.pt", "best.pt"])
+def test_a_flipped_bit_in_any_run_file_stops_the_resume(tmp_path, finished_run, flip_tensor_bit, name):
+    out = tmp_path / "run"
+    shutil.copytree(finished_run, out)
+    trainer(out, 120, resume=True)  # intact: resumes
+    flip_tensor_bit(out / name)
+    with pytest.raises(CheckpointError, match=f"corrupt .*{name}|{name}.*corrupt") as info:
+        trainer(out, 120, resume=True)
+    assert "\n" not in str(info.value)
+
+
 def test_init_from_starts_a_new_run_with_the_saved_weights_and_added_inputs_at_zero(tmp_path, fake_obs):
     # A shallow run grows a pooled context and the acted flag: at step 0 it is the same policy.
     from agent import QWeb, Vocabulary, collate, encode_observation

@@ -116,3 +116,50 @@ def test_browser_killed_during_training_is_relaunched_and_training_finishes(tmp_
     assert summary["global_step"] == 400
     steps = [json.loads(line)["global_step"] for line in (out / "metrics.jsonl").read_text().splitlines()]
     assert steps == sorted(steps) and steps[-1] == 400  # counters intact, no restart
+
+
+def test_a_second_run_into_a_running_runs_folder_is_refused_and_a_killed_runs_lock_is_taken_over(tmp_path):
+    out = tmp_path / "run"
+    # No periodic checkpoint: the kill below can never land inside a save.
+    first = subprocess.Popen([*TRAIN, "--steps", "100000", "--checkpoint-interval", "0", "--log-interval", "10",
+                              "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                             start_new_session=True)
+    try:
+        deadline = time.time() + 120
+        while not (out / "metrics.jsonl").exists() or not (out / "metrics.jsonl").read_text():
+            assert first.poll() is None, first.stderr.read().decode()
+            assert time.time() < deadline, "no metrics written within 120 s"
+            time.sleep(0.2)
+        for extra in ([], ["--overwrite"]):  # a new run there, or one replacing it: both would mix two runs
+            r = subprocess.run([*TRAIN, "--steps", "10", "--out", str(out), *extra], capture_output=True, text=True,
+                               timeout=120)
+            assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+            assert f"in use by qweb process {first.pid}" in r.stderr
+    finally:
+        os.killpg(first.pid, signal.SIGKILL)
+        first.wait()
+        first.stderr.close()
+    assert (out / ".qweb-run.lock").read_text().split() == [str(first.pid)]  # left behind by the killed run
+    r = subprocess.run([*TRAIN, "--steps", "20", "--out", str(out), "--overwrite"], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert json.loads((out / "summary.json").read_text())["global_step"] == 20
+
+
+def test_overwrite_replaces_a_finished_run_and_keeps_the_users_files(tmp_path):
+    out = tmp_path / "run"
+    r = subprocess.run([*TRAIN, "--steps", "60", "--eval-interval", "30", "--eval-episodes", "2", "--out", str(out)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert (out / "best.pt").exists()
+    (out / "notes.txt").write_text("mine")
+    r = subprocess.run([*TRAIN, "--steps", "20", "--out", str(out)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "--overwrite" in r.stderr
+    r = subprocess.run([*TRAIN, "--steps", "20", "--out", str(out), "--overwrite"], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert load_checkpoint(out / "checkpoint.pt").counters["global_step"] == 20  # the new run, from scratch
+    assert load_checkpoint(out / "best.pt").counters["global_step"] == 20  # the old run's best.pt went with it
+    steps = [json.loads(line)["global_step"] for line in (out / "metrics.jsonl").read_text().splitlines()]
+    assert max(steps) == 20  # its metrics too
+    assert (out / "notes.txt").read_text() == "mine"

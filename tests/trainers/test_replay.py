@@ -107,3 +107,21 @@ def test_pack_records_handles_none_numpy_and_tuples():
     assert isinstance(back[0].b, np.ndarray) and np.array_equal(back[1].b, recs[1].b)
     with pytest.raises(ReplayFormatError, match="expected"):
         unpack_records(EncodedObs, tensors, meta)
+
+
+def test_a_flipped_bit_or_a_changed_tensor_is_refused(tmp_path, fake_obs, flip_tensor_bit):
+    obs = encoded(fake_obs, range(5))
+    rb = ReplayBuffer(7, seed=3)
+    fill(rb, obs, 7)
+    path = tmp_path / "replay.pt"
+    rb.save(path)
+    ReplayBuffer(7).load(path, EncodedObs)  # intact: loads
+    member = flip_tensor_bit(path)
+    with pytest.raises(ReplayFormatError, match=f"corrupt replay file .*{member} fails its CRC check"):
+        ReplayBuffer(7).load(path, EncodedObs)
+    rb.save(path)
+    state = torch.load(path, weights_only=True)
+    state["tensors"]["rewards"][0] += 1.0  # every CRC right (rewritten), a stored reward wrong
+    torch.save(state, path)
+    with pytest.raises(ReplayFormatError, match="do not match the digest"):
+        ReplayBuffer(7).load(path, EncodedObs)

@@ -50,7 +50,11 @@ def test_warm_start_p_decays_geometrically_then_drops_to_zero():
 def test_geometric_decay_refuses_a_final_p_outside_its_range(final_p):
     with pytest.raises(ValueError, match="final_p must be within"):
         CurriculumConfig(kind="warm-start", initial_p=0.85, p_decay="geometric", final_p=final_p)
-    CurriculumConfig(kind="warm-start", initial_p=0.85, final_p=final_p)  # linear ignores it
+    if 0 <= final_p <= 1:
+        CurriculumConfig(kind="warm-start", initial_p=0.85, final_p=final_p)  # linear ignores it
+    else:  # no probability at all: refused whatever the decay
+        with pytest.raises(ValueError, match=r"final_p must be within \[0, 1\]"):
+            CurriculumConfig(kind="warm-start", initial_p=0.85, final_p=final_p)
 
 
 @pytest.mark.parametrize("n_goal", [1, 2, 3, 7])

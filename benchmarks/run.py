@@ -1,0 +1,131 @@
+"""One results row from a preset: train every seed, choose on validation, read the test block once.
+
+Usage: python benchmarks/run.py PRESET --seeds 0 1 2 [--episodes 100] [--runs runs/presets] [--out results/presets]
+                                [--set dqn.batch_size=64 ...]
+
+For each training seed S the preset trains ``RUNS/PRESET/seed-S`` (``qweb train --preset PRESET --seed S``,
+resumed when the folder already holds a checkpoint, so an interrupted row continues). The policy
+tested is ``best.pt``, the best periodic evaluation's, which was chosen on the validation block; the
+test block (``trainers.seeding.test_seed``) is read once per seed, at the end, and nothing before
+reads it. The row's JSON (``OUT/<preset>.json``) keeps every seed's figure and every test episode
+(seed, success, steps, reward), so any rate can be recounted; ``OUT/README.md`` is rebuilt from all
+the JSON files: mean and min-max over seeds, and the interquartile mean with a 95% bootstrap
+interval (Agarwal et al. 2021) where 5 or more seeds exist.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from browser_env import env_id
+from trainers.bench import machine
+from trainers.experiment import evaluate_greedy, read_run
+from trainers.presets import load_preset
+from trainers.seeding import test_seed
+
+IQM_MIN_SEEDS = 5
+
+
+def train_seed_run(preset: str, seed: int, out: Path, sets: list[str]) -> None:
+    """``qweb train --preset PRESET --seed S --out OUT`` (``--resume`` when OUT holds a checkpoint)."""
+    from trainers.cli import main as qweb
+
+    if (out / "checkpoint.pt").exists():
+        argv = ["train", "--out", str(out), "--resume", "--no-progress"]
+    else:
+        argv = ["train", "--preset", preset, "--seed", str(seed), "--out", str(out), "--no-progress"]
+        for s in sets:
+            argv += ["--set", s]
+    if qweb(argv) != 0:
+        raise SystemExit(f"run.py: qweb {' '.join(argv)} failed")
+
+
+def iqm(values: list[float]) -> float:
+    """Interquartile mean: the mean of the middle half (25% trimmed each side, fractional ends weighted)."""
+    x = np.sort(np.asarray(values, dtype=float))
+    n = len(x)
+    lo, hi = 0.25 * n, 0.75 * n
+    weights = np.clip(np.minimum(np.arange(1, n + 1), hi) - np.maximum(np.arange(n), lo), 0, 1)
+    return float((weights * x).sum() / weights.sum())
+
+
+def bootstrap_interval(values: list[float], reps: int = 2000, seed: int = 0) -> tuple[float, float]:
+    """95% percentile bootstrap interval of the IQM over seeds."""
+    rng = np.random.default_rng(seed)
+    x = np.asarray(values, dtype=float)
+    stats = [iqm(list(rng.choice(x, size=len(x), replace=True))) for _ in range(reps)]
+    return float(np.percentile(stats, 2.5)), float(np.percentile(stats, 97.5))
+
+
+def summarise(per_seed: list[dict]) -> dict:
+    """Mean, min and max of test success over seeds; IQM and its interval from IQM_MIN_SEEDS seeds."""
+    rates = [s["test_success"] for s in per_seed]
+    out = {"seeds": len(rates), "mean": float(np.mean(rates)), "min": min(rates), "max": max(rates),
+           "mean_train_seconds": float(np.mean([s["train_seconds"] for s in per_seed]))}
+    if len(rates) >= IQM_MIN_SEEDS:
+        out["iqm"] = iqm(rates)
+        out["iqm_ci95"] = list(bootstrap_interval(rates))
+    return out
+
+
+def write_table(out: Path) -> None:
+    """``OUT/README.md`` from every row's JSON."""
+    lines = [f"# Preset results: test success over training seeds ({machine()})", "",
+             "Each row: `python benchmarks/run.py PRESET --seeds ...`. Policy: each seed's best.pt (chosen on the "
+             "validation block); test block read once, after training.", "",
+             "| preset | task | seeds | mean % | min-max % | IQM % (95% CI) | train wall-clock per seed (s) | per seed % |",
+             "|---|---|---|---|---|---|---|---|"]
+    for path in sorted(out.glob("*.json")):
+        row = json.loads(path.read_text())
+        s = row["summary"]
+        iqm_text = f"{100 * s['iqm']:.1f} ({100 * s['iqm_ci95'][0]:.1f}-{100 * s['iqm_ci95'][1]:.1f})" if "iqm" in s else ""
+        seeds = ", ".join(f"{100 * r['test_success']:.0f}" for r in row["per_seed"])
+        lines.append(f"| {row['preset']} | {row['task']} | {s['seeds']} | {100 * s['mean']:.1f} | "
+                     f"{100 * s['min']:.0f}-{100 * s['max']:.0f} | {iqm_text} | {s['mean_train_seconds']:.0f} | {seeds} |")
+    (out / "README.md").write_text("\n".join(lines) + "\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("preset")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--episodes", type=int, default=100, help="test episodes per seed (default: 100)")
+    ap.add_argument("--runs", default="runs/presets")
+    ap.add_argument("--out", default="results/presets")
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="TABLE.KEY=VALUE")
+    args = ap.parse_args(argv)
+    preset = load_preset(args.preset, args.sets)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    per_seed = []
+    for seed in args.seeds:
+        run = Path(args.runs) / args.preset / f"seed-{seed}"
+        train_seed_run(args.preset, seed, run, args.sets)
+        policy = run / "best.pt" if (run / "best.pt").exists() else run / "checkpoint.pt"
+        ev = evaluate_greedy(env_id(preset.task), policy, args.episodes, test_seed(0), per_episode=True)
+        log = read_run(run)
+        per_seed.append({
+            "seed": seed, "policy": policy.name, "test_success": ev["success_rate"], "test_mean_reward": ev["mean_reward"],
+            "env_steps": log.summary.get("global_step"), "train_seconds": round(log.wall_seconds, 1),
+            "test_episodes": [{k: r[k] for k in ("seed", "success", "steps", "reward")} for r in ev["per_episode"]],
+        })
+        print(f"{args.preset} seed {seed}: test success {ev['success_rate']:.3f} "
+              f"({policy.name}, {log.wall_seconds:.0f} s)")
+    row = {"preset": args.preset, "version": preset.version, "task": preset.task, "sets": args.sets,
+           "test_seed_start": test_seed(0), "episodes": args.episodes, "machine": machine(),
+           "summary": summarise(per_seed), "per_seed": per_seed}
+    (out / (args.preset.replace("/", "__") + ".json")).write_text(json.dumps(row, indent=1))
+    write_table(out)
+    s = row["summary"]
+    print(f"{args.preset}: mean {100 * s['mean']:.1f}% (min {100 * s['min']:.0f}, max {100 * s['max']:.0f}) "
+          f"over {s['seeds']} seeds")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
