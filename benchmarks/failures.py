@@ -50,7 +50,7 @@ def value_shape(value: str) -> str:
 
 def failure_kind(row: dict[str, Any]) -> str:
     """How a failed ``run_episodes`` row failed (one of ``KINDS``)."""
-    if not row["truncated"]:
+    if not row.get("step_limit", row.get("truncated")):  # rows made before step_limit say "truncated"
         return KINDS[2]
     return KINDS[0] if row["potential_max"] >= 1.0 - 1e-9 else KINDS[1]
 

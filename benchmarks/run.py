@@ -36,6 +36,11 @@ def train_seed_run(preset: str, seed: int, out: Path, sets: list[str]) -> None:
     from trainers.cli import main as qweb
 
     if (out / "checkpoint.pt").exists():
+        from trainers.checkpoint import load_checkpoint
+
+        ckpt = load_checkpoint(out / "checkpoint.pt")
+        if ckpt.counters["global_step"] >= int((ckpt.extra.get("run") or {}).get("steps", 0)):
+            return  # this seed is trained already
         argv = ["train", "--out", str(out), "--resume", "--no-progress"]
     else:
         argv = ["train", "--preset", preset, "--seed", str(seed), "--out", str(out), "--no-progress"]

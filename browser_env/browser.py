@@ -2,7 +2,14 @@
 
 Pages are served under a fake origin (``http://qweb.local/``) by Playwright
 request interception. Every other request is refused inside the browser, so a
-page can reach neither the network nor local files outside its folder.
+page can reach neither the network nor local files outside its folder. The
+channels interception does not see are closed too: host names (IP literals
+included) resolve nowhere, which stops WebSocket, preconnect and DNS prefetch;
+WebRTC may send no UDP (launch flag) and its constructors, with WebTransport's,
+are removed from every frame (``js/sandbox.js``). Service workers are blocked.
+The page's own navigations of its top frame are cancelled in the page
+(``js/driver.js``) or, failing that, answered 204 here and recorded: the
+document stays put, and only the environment ever loads one there.
 """
 
 from __future__ import annotations
@@ -12,12 +19,14 @@ import mimetypes
 import os
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
+from typing import Any
 from urllib.parse import unquote, urlsplit
 
 logger = logging.getLogger(__name__)
 
 ORIGIN = "http://qweb.local"
 DRIVER_JS = Path(__file__).with_name("js") / "driver.js"
+SANDBOX_JS = Path(__file__).with_name("js") / "sandbox.js"
 DEBIAN_CHROMIUM = "/usr/lib/chromium/chromium"
 
 # Flags that keep Chromium quiet on a closed network and fast when headless.
@@ -32,8 +41,12 @@ CHROMIUM_ARGS = (
     "--disable-extensions",
     "--disable-dev-shm-usage",
     "--disable-features=Translate,MediaRouter,OptimizationHints",
-    # Defence in depth: even a request that escaped interception resolves nowhere.
+    # Defence in depth: even a request that escaped interception resolves nowhere. IP
+    # literals are mapped too, which is what stops WebSocket (never routed) and preconnect.
     "--host-resolver-rules=MAP * ~NOTFOUND",
+    # WebRTC's ICE traffic bypasses both interception and the resolver (STUN/TURN at an IP
+    # address): no UDP unless proxied, and there is no proxy. js/sandbox.js removes the API too.
+    "--webrtc-ip-handling-policy=disable_non_proxied_udp",
 )
 
 
@@ -88,14 +101,37 @@ def _safe_path(root: Path, url: str) -> Path | None:
 
 @dataclass
 class Sandbox:
-    """The folders a context may serve from, each mounted under a URL prefix."""
+    """The folders a context may serve from, each mounted under a URL prefix.
+
+    Attributes:
+        mounts: URL prefix -> folder served under ``ORIGIN``.
+        blocked: URLs refused (the last few hundred).
+        navigations: top-frame navigations the page started itself, each answered 204 so
+            the document stays; the environment reads and clears them.
+        expected: the URL the environment is loading into the top frame, served once.
+        expected_frame: the frame it loads it into (another page's navigation is not it).
+    """
 
     mounts: dict[str, Path] = field(default_factory=dict)
     blocked: list[str] = field(default_factory=list)
+    navigations: list[str] = field(default_factory=list)
+    expected: str | None = None
+    expected_frame: Any = None
 
     def handle(self, route) -> None:  # noqa: ANN001 - playwright Route
         """Fulfil requests for mounted files; abort everything else."""
-        url = route.request.url
+        request = route.request
+        url = request.url
+        if request.is_navigation_request() and _is_top_frame(request):
+            if url != self.expected or _frame(request) is not self.expected_frame:
+                # A page that navigates itself (a link, location=, form.submit(), a meta
+                # refresh) would race the environment's next load; 204 leaves it where it is.
+                logger.debug("page navigated itself to %s; answered 204", url)
+                self.navigations.append(url)
+                del self.navigations[:-20]
+                route.fulfill(status=204, body=b"")
+                return
+            self.expected = None
         if url.startswith(ORIGIN + "/"):
             rest = url[len(ORIGIN) :]
             for prefix, root in self.mounts.items():
@@ -110,6 +146,18 @@ class Sandbox:
         if len(self.blocked) > 1000:
             del self.blocked[:500]
         route.abort("blockedbyclient")
+
+
+def _frame(request) -> Any:  # noqa: ANN001 - playwright Request
+    try:
+        return request.frame
+    except Exception:  # noqa: BLE001 - a popup's first request comes before its frame exists
+        return None
+
+
+def _is_top_frame(request) -> bool:  # noqa: ANN001 - playwright Request
+    frame = _frame(request)
+    return frame is None or frame.parent_frame is None
 
 
 def launch_browser(playwright, headless: bool = True, marker: str | None = None):  # noqa: ANN001, ANN201
@@ -159,5 +207,6 @@ def new_context(browser, sandbox: Sandbox, width: int = 340, height: int = 440):
         accept_downloads=False,
     )
     ctx.route("**/*", sandbox.handle)
+    ctx.add_init_script(path=str(SANDBOX_JS))
     ctx.add_init_script(path=str(DRIVER_JS))
     return ctx

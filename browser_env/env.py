@@ -6,6 +6,7 @@ import copy
 import io
 import json
 import logging
+import threading
 from typing import Any
 from urllib.parse import urldefrag
 
@@ -29,8 +30,29 @@ from browser_env.tasks import TaskSpec, get_task
 
 logger = logging.getLogger(__name__)
 
-_CALL = "([m, a]) => JSON.stringify(__qweb[m](...a))"
-_CONTEXT_GONE = ("Execution context was destroyed", "Target page, context or browser has been closed", "navigat")
+_CONTEXT_GONE = (
+    "Execution context was destroyed", "Cannot find default execution context", "Target page, context or browser has been closed",
+    "Session closed", "navigat",
+)
+
+
+class GoalOutsideTreeError(RuntimeError):
+    """The oracle's next target is an element the capped observation does not show."""
+
+
+def call_expression(method: str, args: list | tuple) -> str:
+    """The page call ``__qweb.call('[method, args]')``: a JSON question, a JSON answer.
+
+    Both are strings, so a page that replaced JSON, Array.prototype or the iterators touches
+    neither (driver.js keeps its own built-ins, and session.evaluate runs no page script).
+    """
+    return "__qweb.call(" + json.dumps(json.dumps([method, list(args)], default=_plain)) + ")"
+
+
+def _plain(value: Any) -> Any:
+    if hasattr(value, "item"):  # numpy scalars
+        return value.item()
+    raise TypeError(f"page call argument {value!r} is not JSON data")
 
 
 class WebEnv(gym.Env):
@@ -66,8 +88,17 @@ class WebEnv(gym.Env):
     shows only the sub-goal's instruction fields: those its items name, in page order).
 
     ## Episode End
-    Terminated when the task ends (an answer or submit click) or the page navigates away;
-    truncated when ``max_steps`` is reached.
+    Terminated when the task ends (an answer or submit click) or the page navigates away (any
+    way: a link, ``location=``, ``form.submit()``, a meta refresh, history; the sandbox keeps
+    the document, ``info["navigated"]`` says how) or ``max_steps`` is reached: the step limit
+    is part of every task, so reaching it is ``terminated=True`` with the failure reward and
+    ``info["step_limit"]``, nothing to bootstrap. Truncated (cut short from outside, so a
+    learner may bootstrap or drop the step) only when the browser dies
+    (``info["browser_crashed"]``; the next reset relaunches it) or the watchdog stops a page.
+
+    An environment belongs to the thread that made it; ``close()`` frees its page (and the
+    browser, with the last environment) in any order of calls, and a reset after it opens
+    the page again.
 
     ## Arguments
     ``gymnasium.make("qweb/click-button-v0", element_cap=100, dense_reward=False)``
@@ -109,7 +140,8 @@ class WebEnv(gym.Env):
         self._potential = 0.0
         self._steps = 0
         self._done = True
-        self._closed = False
+        self._warned_cap = False
+        self._page_left = False  # the page left by itself: the next load starts on a fresh one
 
     # ------------------------------------------------------------------ page --
     @property
@@ -127,7 +159,7 @@ class WebEnv(gym.Env):
         dog = watchdog()
         dog.arm(self.call_timeout)
         try:
-            raw = page.evaluate(_CALL, [method, list(args)])
+            raw = self._session.evaluate(call_expression(method, args))
         except PlaywrightError as exc:
             dog.disarm()
             raise self._failure(exc, page) from exc
@@ -139,7 +171,13 @@ class WebEnv(gym.Env):
         errs = self._session.take_errors()
         if errs:
             raise PageScriptError(f"{self.task.name}: page script error: {errs[0]}")
-        return json.loads(raw)
+        if type(raw) is not str:
+            raise PageScriptError(f"{self.task.name}: the page's answer is not the driver's (got {type(raw).__name__}); "
+                                  "did a page script replace window.__qweb?")
+        try:
+            return json.loads(raw)
+        except ValueError as exc:
+            raise PageScriptError(f"{self.task.name}: the page's answer is not JSON ({exc})") from exc
 
     def _failure(self, exc: Exception, page: Any) -> Exception:
         """Turn a failed page call into the error that says what happened."""
@@ -151,29 +189,26 @@ class WebEnv(gym.Env):
                 f"{self.task.name}: the page did not answer within {self.call_timeout:g}s (an endless script?); "
                 "the browser was restarted and the next reset recovers"
             )
-        if not browser_alive() or self._session.crashed or page.is_closed():
+        if not browser_alive() or self._session.crashed or page.is_closed() or "Target crashed" in msg:
             self._loaded = False
             return BrowserCrashedError(f"{self.task.name}: the browser died ({msg})")
         if errs:
             return PageScriptError(f"{self.task.name}: page script error: {errs[0]}")
         return PageScriptError(f"{self.task.name}: {msg}")
 
-    def _load(self) -> None:
-        page = self._session.open()
+    def _load(self, fresh_page: bool = False) -> None:
+        """Load the task page; on a fresh page when the old one left by itself."""
+        self._loaded = False
+        self._session.open()
         self._session.take_errors()
+        fresh_page, self._page_left = fresh_page or self._page_left, False
         dog = watchdog()
-        dog.arm(self.call_timeout + 1)
+        dog.arm(2 * self.call_timeout + 1)  # a load the old page interrupts is tried once more
         try:
-            try:
-                page.goto(self._url, wait_until="load", timeout=self.call_timeout * 1000)
-            except PlaywrightError as exc:
-                # A navigation the page started (a link it followed) can abort ours; go again.
-                if "ERR_ABORTED" not in str(exc) or watchdog().fired:
-                    raise
-                page.goto(self._url, wait_until="load", timeout=self.call_timeout * 1000)
+            self._session.load(self._url, self.call_timeout, fresh_page=fresh_page)
         except PlaywrightError as exc:
             dog.disarm()
-            err = self._failure(exc, page)
+            err = self._failure(exc, self._session.page or self._session.open())
             raise type(err)(f"{self.task.name}: could not load {self._url}: {err}") from exc
         finally:
             dog.disarm()
@@ -198,6 +233,8 @@ class WebEnv(gym.Env):
         return self._finish_reset(out, page_seed, warm_p)
 
     def _plan_reset(self, seed: int | None, options: dict | None) -> tuple[int, dict, float]:
+        if threading.get_ident() != self._session.thread:
+            self._session.check_thread()
         super().reset(seed=seed)
         options = dict(options or {})
         page_seed = int(seed) if seed is not None else int(self.np_random.integers(0, 2**31 - 1))
@@ -240,9 +277,54 @@ class WebEnv(gym.Env):
             self._fields = [self._fields[i] for i in shown]
 
     def _start(self, page_seed: int, page_options: dict) -> dict:
-        if self.task.reload_on_reset or not self._loaded or not self._on_task_page():
-            self._load()
-        return self._call("reset", page_seed, page_options, self._opts)
+        args = (page_seed, page_options, self._opts)
+        if self.prepare_page():
+            return self.check_reset(self._call("reset", *args), fresh=True)
+        try:
+            return self.check_reset(self._call("reset", *args), fresh=False)
+        except PageScriptError as exc:
+            if not self.left_page(exc):
+                raise
+            self._load(fresh_page=True)
+            return self.check_reset(self._call("reset", *args), fresh=True)
+
+    def left_page(self, exc: Exception) -> bool:
+        """Whether a failed reset call failed because the page had left since the last episode.
+
+        (A document that no request made, such as about:blank, gets past the sandbox.)
+        """
+        return not isinstance(exc, PageTimeoutError) and any(s in str(exc) for s in _CONTEXT_GONE)
+
+    def prepare_page(self) -> bool:
+        """Load the task page when the episode needs it fresh; whether it did."""
+        left = self._loaded and not self._on_task_page()  # since the last episode ended
+        if self.task.reload_on_reset or not self._loaded or left:
+            self._load(fresh_page=left)
+            return True
+        return False
+
+    def check_reset(self, out: dict, fresh: bool) -> dict:
+        """The driver's reset answer, or the error of a page that navigated by itself while loading.
+
+        Args:
+            out: what the driver's reset returned.
+            fresh: whether the page was loaded for this reset (then navigations the sandbox
+                held back since are the new document's own).
+        """
+        sandbox = self._session.sandbox
+        moved = out.get("navigated_at_load") or (sandbox.navigations[0] if fresh and sandbox.navigations else None)
+        sandbox.navigations.clear()
+        if moved:
+            self._loaded = False
+            raise PageScriptError(
+                f"{self.task.name}: the page navigated by itself while loading ({moved}); "
+                f"a task page must stay on {self._url}"
+            )
+        if out["dom"]["dropped"] and not self._warned_cap:
+            self._warned_cap = True
+            logger.warning("%s: %d elements beyond element_cap=%d are not observed; raise element_cap to show them",
+                           self.task.name, out["dom"]["dropped"], self.element_cap)
+        return out
 
     def _warm_start(self, instruction: dict, page_seed: int, p: float) -> dict:
         # Algorithm 1: each (non-terminal) goal item is pre-solved by the oracle with prob. p.
@@ -261,6 +343,8 @@ class WebEnv(gym.Env):
 
     def _plan_step(self, action: dict | WebAction) -> tuple[str, list, str | None]:
         """The page call a step needs: ``(method, args, invalid reason or None)``."""
+        if threading.get_ident() != self._session.thread:
+            self._session.check_thread()
         if self._done or self._obs is None:
             raise RuntimeError("step() called before reset() or after the episode ended; call reset()")
         self._steps += 1
@@ -282,25 +366,34 @@ class WebEnv(gym.Env):
         if exc is not None:
             if not any(s in str(exc) for s in _CONTEXT_GONE) and self._on_task_page():
                 raise exc
-            navigated = "page navigated away"
+            navigated, self._page_left = "page navigated away", True
         else:
             invalid = out.get("invalid") or invalid
             navigated = out.get("navigated")
+            if navigated is None and self._session.sandbox.navigations:
+                navigated = "navigation to " + self._session.sandbox.navigations.pop()
         if navigated is None and not self._on_task_page():
-            navigated = self._session.page.url if self._session.page else "page closed"
-        if navigated is not None:
+            navigated, self._page_left = (self._session.page.url if self._session.page else "page closed"), True
+        # A task that ended itself this step keeps its verdict (a submit whose handler also
+        # calls form.submit()); the navigation, held back by the sandbox, changes nothing.
+        if navigated is not None and (out is None or not out["status"]["done"]):
             return self._end_navigated(navigated)
         status = out["status"]
         done = bool(status["done"])
-        truncated = not done and self._steps >= self.max_steps
-        reward = task_reward(done or truncated, bool(status["success"]) and done)
+        # The step limit is part of every task here (the paper's), so reaching it ends the MDP
+        # as a failure: terminated, with nothing to bootstrap (Gymnasium's terminated/truncated).
+        step_limit = not done and self._steps >= self.max_steps
+        reward = task_reward(done or step_limit, bool(status["success"]) and done)
         potential = float(status["potential"])
         if self.dense_reward:
             reward += potential_reward(self._potential, potential, self.gamma)
         self._potential = potential
-        self._done = done or truncated
+        self._done = done or step_limit
         self._obs = self._observation(out)
-        return self._obs, reward, done, truncated, self._info(out, invalid)
+        info = self._info(out, invalid)
+        if step_limit:
+            info["step_limit"] = True
+        return self._obs, reward, done or step_limit, False, info
 
     def _end_crashed(self, exc: Exception) -> tuple[dict, float, bool, bool, dict]:
         # A dead browser is nobody's fault in the episode: truncate it; reset relaunches.
@@ -314,6 +407,8 @@ class WebEnv(gym.Env):
         # Leaving the task page ends the episode as a failure; next reset reloads.
         logger.info("%s: page navigated away (%s); episode fails", self.task.name, where)
         self._loaded = False
+        if self._session.sandbox is not None:
+            self._session.sandbox.navigations.clear()
         self._done = True
         info = {"success": False, "potential": self._potential, "satisfied": [], "invalid_action": None,
                 "elements_dropped": 0, "steps": self._steps, "navigated": where}
@@ -369,7 +464,11 @@ class WebEnv(gym.Env):
             return None
         refs = [e["ref"] for e in self._obs["elements"]]
         if a["ref"] not in refs:
-            raise RuntimeError(f"{self.task.name}: oracle chose an element outside the observed tree (ref {a['ref']})")
+            raise GoalOutsideTreeError(
+                f"{self.task.name}: the oracle's next target ({a.get('target') or 'ref ' + str(a['ref'])}) is outside "
+                f"the observed tree, which keeps the first element_cap={self.element_cap} elements; raise element_cap "
+                "(WebEnv(element_cap=N), qweb eval --element-cap N)"
+            )
         page_field = max(0, a["field"])
         field = self._page_field.index(page_field) if page_field in self._page_field else 0
         return {"element": refs.index(a["ref"]), "kind": 0 if a["kind"] == "click" else 1, "field": field}
@@ -400,8 +499,9 @@ class WebEnv(gym.Env):
         return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
 
     def close(self) -> None:
-        """Release the page (and the browser when no other env uses it). Safe to call twice."""
-        if self._closed:
-            return
-        self._closed = True
+        """Release the page (and the browser when no other env uses it).
+
+        Safe twice and in any order: a reset after close opens the page again, and the next
+        close releases it (the session counts its users, never twice).
+        """
         self._session.close()

@@ -15,8 +15,11 @@ import time
 import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
-from playwright.sync_api import Browser, BrowserContext, Page, Playwright, sync_playwright
+from playwright.sync_api import Browser, BrowserContext, CDPSession, Page, Playwright, sync_playwright
+from playwright.sync_api import Error as PlaywrightError
+from playwright.sync_api import TimeoutError as PlaywrightTimeoutError
 
 from browser_env.browser import Sandbox, browser_pids, launch_browser, new_context
 
@@ -33,6 +36,33 @@ class PageTimeoutError(PageScriptError):
 
 class BrowserCrashedError(RuntimeError):
     """The browser or the page's renderer died; the next call relaunches it."""
+
+
+class WrongThreadError(RuntimeError):
+    """An environment was driven from a thread other than the one that made it."""
+
+
+class PageCallError(PlaywrightError):
+    """The expression a page call evaluated threw; the message is the exception's first line."""
+
+
+def evaluate_params(expression: str) -> dict:
+    """CDP ``Runtime.evaluate`` parameters for a page call: the main world, the answer by value."""
+    return {"expression": expression, "returnByValue": True}
+
+
+def evaluate_answer(res: dict) -> Any:
+    """The value of a ``Runtime.evaluate`` response.
+
+    Raises:
+        PageCallError: when the expression threw.
+    """
+    details = res.get("exceptionDetails")
+    if details is not None:
+        exc = details.get("exception") or {}
+        text = exc.get("description") or str(exc.get("value", "")) or details.get("text", "exception")
+        raise PageCallError(text.splitlines()[0] if text else "exception")
+    return res["result"].get("value")
 
 
 @dataclass
@@ -55,7 +85,11 @@ def _browser() -> Browser:
         _shared.playwright = sync_playwright().start()
         _shared.thread = threading.get_ident()
     elif _shared.thread != threading.get_ident():
-        raise RuntimeError("qweb environments of one process must be used from the thread that created the first one")
+        # Playwright's synchronous API lives on the thread that started it.
+        raise WrongThreadError(
+            f"qweb environments of one process share one browser, driven from thread {_shared.thread} that "
+            f"started it; this one runs in thread {threading.get_ident()} (use one process per thread)"
+        )
     if _shared.browser is None or not _shared.browser.is_connected():
         if _shared.browser is not None:
             logger.warning("browser disconnected; relaunching")
@@ -151,32 +185,48 @@ class PageSession:
 
     Attributes:
         mounts: URL prefix -> folder served under the local origin.
+        init_scripts: scripts injected after the driver (a Path is a file, a str is source).
+        thread: the thread that made the session, the only one that may drive it.
         width: viewport width in CSS pixels.
         height: viewport height.
     """
 
     mounts: dict[str, Path]
     init_scripts: tuple[Path | str, ...] = ()
+    thread: int = field(default_factory=threading.get_ident)
     width: int = 340
     height: int = 440
     context: BrowserContext | None = None
     page: Page | None = None
+    cdp: CDPSession | None = None
     errors: list[str] = field(default_factory=list)
     sandbox: Sandbox | None = None
     crashed: bool = False
     _registered: bool = False
+    _retired: list[Page] = field(default_factory=list)
+
+    def check_thread(self) -> None:
+        """Refuse a call from another thread (Playwright's would fail with a greenlet error)."""
+        if threading.get_ident() != self.thread:
+            raise WrongThreadError(
+                f"a qweb environment belongs to the thread that made it (thread {self.thread}); "
+                f"it was called from thread {threading.get_ident()}"
+            )
 
     def open(self) -> Page:
         """The live page, (re)creating the context if the browser went away."""
+        if threading.get_ident() != self.thread:
+            self.check_thread()
         with _lock:
-            if not self._registered:
-                _shared.users += 1
-                self._registered = True
             alive = self.page is not None and not self.page.is_closed() and not self.crashed
             if alive and browser_alive():
                 return self.page
             self._drop_context()
             browser = _browser()
+            # Counted once the browser is there: a session that never got one holds nothing.
+            if not self._registered:
+                _shared.users += 1
+                self._registered = True
             self.sandbox = Sandbox(dict(self.mounts))
             self.context = new_context(browser, self.sandbox, self.width, self.height)
             for script in self.init_scripts:
@@ -187,15 +237,93 @@ class PageSession:
                     self.context.add_init_script(script=script)
             # Pages may not open windows that escape the environment.
             self.context.on("page", self._on_new_page)
-            self.page = self.context.new_page()
-            self.page.on("pageerror", lambda exc: self.errors.append(str(exc)))
-            self.page.on("crash", self._on_crash)
-            self.crashed = False
-            return self.page
+            return self._new_page()
+
+    def evaluate(self, expression: str) -> Any:
+        """Evaluate ``expression`` in the main world of the page ``open()`` gave; its value (JSON data).
+
+        Through CDP's ``Runtime.evaluate``, not ``Page.evaluate``: Playwright runs helper
+        scripts in the page for its calls, and those use whatever built-ins the page left
+        (a page that replaced ``Array.prototype.slice`` broke them). This runs none.
+
+        Raises:
+            PageCallError: when the expression threw.
+            playwright.sync_api.Error: when the page, its context or the browser went away.
+        """
+        return evaluate_answer(self.cdp.send("Runtime.evaluate", evaluate_params(expression)))
+
+    def _new_page(self) -> Page:
+        self.page = None  # so the context's "page" event does not take the new page for a popup
+        page = self.context.new_page()
+        self.cdp = self.context.new_cdp_session(page)
+        page.on("pageerror", lambda exc: self.errors.append(str(exc)) if page is self.page else None)
+        page.on("crash", self._on_crash)
+        self.page = page
+        self.crashed = False
+        return page
+
+    def replace_page(self) -> Page:
+        """A fresh page in the same context, for a page left mid-navigation or elsewhere.
+
+        The old page is closed after the next load: one closed while a history step is
+        still under way never finishes closing.
+        """
+        self.check_thread()
+        old = self.page
+        if old is None or self.context is None:
+            return self.open()
+        with _lock:
+            self._retired.append(old)
+            self.errors.clear()
+            return self._new_page()
+
+    def _close_retired(self) -> None:
+        for page in self._retired:
+            try:
+                page.close(run_before_unload=True)  # does not wait for the close to finish
+            except Exception:  # noqa: BLE001 - a page that cannot close goes with its context
+                logger.debug("page close failed", exc_info=True)
+        self._retired.clear()
+
+    def load(self, url: str, timeout_s: float, fresh_page: bool = False) -> Page:
+        """Load ``url`` into the top frame; the one navigation the sandbox lets through.
+
+        A page left mid-navigation (a history step to about:blank, which no request makes)
+        can interrupt the load; then a fresh page in the same context loads it again.
+
+        Args:
+            url: what to load.
+            timeout_s: how long the load may take.
+            fresh_page: start on a fresh page (the old one left the task page by itself).
+
+        Raises:
+            playwright.sync_api.Error: when the second try fails too, or the load timed out.
+        """
+        page = self.replace_page() if fresh_page else self.open()
+        for attempt in (0, 1):
+            self.sandbox.expected, self.sandbox.expected_frame = url, page.main_frame
+            try:
+                page.goto(url, wait_until="load", timeout=timeout_s * 1000)
+                break
+            except PlaywrightTimeoutError:
+                raise
+            except PlaywrightError:
+                if attempt or self.crashed or not browser_alive():
+                    raise
+                logger.debug("load of %s interrupted; again on a fresh page", url, exc_info=True)
+                page = self.replace_page()
+            finally:
+                self.sandbox.expected = self.sandbox.expected_frame = None
+        # What the last document asked for while it was being replaced is no concern of the new one.
+        self.sandbox.navigations.clear()
+        if self._retired:
+            self._close_retired()
+        return page
 
     def _on_crash(self, page: Page) -> None:
-        logger.warning("page renderer crashed")
-        self.crashed = True
+        if page is self.page:
+            logger.warning("page renderer crashed")
+            self.crashed = True
 
     def _on_new_page(self, page: Page) -> None:
         if page is not self.page and self.page is not None:
@@ -210,6 +338,8 @@ class PageSession:
                 logger.debug("context close failed", exc_info=True)
         self.context = None
         self.page = None
+        self.cdp = None
+        self._retired.clear()
 
     def take_errors(self) -> list[str]:
         """Page errors since the last call."""
@@ -217,7 +347,14 @@ class PageSession:
         return errs
 
     def close(self) -> None:
-        """Close this session's context; the last user closes the browser too. Safe twice."""
+        """Close this session's context; the last user closes the browser too.
+
+        Safe twice, and whatever the order: a session opened again after ``close`` (a reset
+        after close) is released by the next ``close``.
+        """
+        if self.context is None and not self._registered:
+            return  # nothing to release, from whichever thread
+        self.check_thread()
         with _lock:
             self._drop_context()
             if not self._registered:

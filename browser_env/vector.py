@@ -22,8 +22,8 @@ import numpy as np
 from gymnasium.vector.utils import batch_space
 from playwright.sync_api import Error as PlaywrightError
 
-from browser_env.env import _CALL, WebEnv
-from browser_env.session import BrowserCrashedError, PageScriptError, watchdog
+from browser_env.env import WebEnv, call_expression
+from browser_env.session import BrowserCrashedError, PageScriptError, evaluate_answer, evaluate_params, watchdog
 
 logger = logging.getLogger(__name__)
 
@@ -56,7 +56,8 @@ class WebVectorEnv(gym.vector.VectorEnv):
     def _call_all(self, envs: list[WebEnv], calls: list[tuple[str, list]]) -> list[tuple[Any, Exception | None]]:
         """Run one page call per env concurrently; ``(answer, None)`` or ``(None, error)`` each."""
         pages = [e._session.open() for e in envs]
-        coros = [p._impl_obj.evaluate(_CALL, [m, list(a)]) for p, (m, a) in zip(pages, calls, strict=True)]
+        coros = [e._session.cdp._impl_obj.send("Runtime.evaluate", evaluate_params(call_expression(m, a)), None)
+                 for e, (m, a) in zip(envs, calls, strict=True)]
         dog = watchdog()
         dog.arm(max(e.call_timeout for e in envs))
         try:
@@ -65,33 +66,35 @@ class WebVectorEnv(gym.vector.VectorEnv):
         finally:
             dog.disarm()
         results = []
-        for env, page, raw in zip(envs, pages, raws, strict=True):
+        for env, page, res in zip(envs, pages, raws, strict=True):
+            if isinstance(res, BaseException) and not isinstance(res, PlaywrightError):
+                raise res
+            try:
+                raw = res if isinstance(res, PlaywrightError) else evaluate_answer(res)
+            except PlaywrightError as exc:
+                raw = exc
             if isinstance(raw, PlaywrightError):
                 results.append((None, env._failure(raw, page)))
-            elif isinstance(raw, BaseException):
-                raise raw
-            else:
-                try:
-                    results.append((env._decode(raw), None))
-                except PageScriptError as exc:
-                    results.append((None, exc))
+                continue
+            try:
+                results.append((env._decode(raw), None))
+            except PageScriptError as exc:
+                results.append((None, exc))
         return results
 
     def _reset_some(self, which: list[int], seeds: list[int | None], options: dict | None) -> dict[int, tuple]:
         plans = {i: self.envs[i]._plan_reset(seeds[k], options) for k, i in enumerate(which)}
-        for i in which:
-            env = self.envs[i]
-            if env.task.reload_on_reset or not env._loaded or not env._on_task_page():
-                env._load()
+        fresh = {i: self.envs[i].prepare_page() for i in which}
         calls = [("reset", [plans[i][0], plans[i][1], self.envs[i]._opts]) for i in which]
         done = {}
         for i, (out, exc) in zip(which, self._call_all([self.envs[i] for i in which], calls), strict=True):
-            if isinstance(exc, BrowserCrashedError):
-                done[i] = self.envs[i].reset(seed=plans[i][0], options=options)  # relaunch, then retry once
+            env = self.envs[i]
+            if isinstance(exc, BrowserCrashedError) or (exc is not None and not fresh[i] and env.left_page(exc)):
+                done[i] = env.reset(seed=plans[i][0], options=options)  # relaunch or reload, then retry once
                 continue
             if exc is not None:
                 raise exc
-            done[i] = self.envs[i]._finish_reset(out, plans[i][0], plans[i][2])
+            done[i] = env._finish_reset(env.check_reset(out, fresh[i]), plans[i][0], plans[i][2])
         return done
 
     # ------------------------------------------------------------------ gym --

@@ -1,4 +1,4 @@
-"""The ``qweb`` command line: tasks, eval, show, demo, train, record, bench."""
+"""The ``qweb`` command line: tasks, presets, config, eval, show, demo, train, record, bench."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ from typing import NoReturn
 from tqdm import tqdm
 
 from trainers.cli_types import element_cap, env_steps, episode_seed, nonneg_int, positive_int, probability, run_seed
+from trainers.seeding import TEST_SEED_BASE
 
 logger = logging.getLogger(__name__)
 
@@ -149,6 +150,44 @@ def cmd_show(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_presets(args: argparse.Namespace) -> int:
+    """List the presets with the result each reproduces."""
+    from trainers.presets import list_presets, load_preset
+
+    rows = [load_preset(name) for name in list_presets()]
+    if args.json:
+        print(json.dumps([{"name": p.name, "version": p.version, "task": p.task, "steps": p.run["steps"],
+                           "description": p.description, "reproduces": p.reproduces} for p in rows], indent=1))
+        return 0
+    w = max(len(p.name) for p in rows) + 1
+    print(f"{'preset':{w}} {'steps':>7}  what it trains; the result it reproduces")
+    for p in rows:
+        print(f"{p.name:{w}} {p.run['steps']:>7}  {p.description}")
+        if p.reproduces:
+            print(f"{'':{w}} {'':>7}    {p.reproduces}")
+    return 0
+
+
+def cmd_config(args: argparse.Namespace) -> int:
+    """Print a preset resolved (``extends`` merged, ``--set`` applied), every key with its value."""
+    import dataclasses
+
+    from trainers.train_spec import fresh_spec
+
+    spec = fresh_spec(preset=args.preset, sets=tuple(args.sets))
+    print(f"# preset {args.preset}" + (f" with --set {' '.join(args.sets)}" if args.sets else ""))
+    print("# every key can be changed with qweb train --set TABLE.KEY=VALUE")
+    print(f"\n[run]\ntask = {json.dumps(spec.task)}\nsteps = {spec.steps}\ntrainer = {json.dumps(spec.trainer)}")
+    print(f"element_cap = {spec.element_cap}")
+    if spec.init_from:
+        print(f"init_from = {json.dumps(spec.init_from)}")
+    for table, cfg in spec.configs.items():
+        print(f"\n[{table}]")
+        for key, value in dataclasses.asdict(cfg).items():
+            print(f"{key} = {json.dumps(value)}")
+    return 0
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     """The README's main job: train on a bundled task, evaluate, record an episode."""
     from trainers.demo import run_demo
@@ -180,6 +219,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_tasks)
 
+    p = sub.add_parser("presets", help="list the presets (one per results row)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=cmd_presets)
+
+    p = sub.add_parser("config", help="show a preset's resolved config")
+    config_sub = p.add_subparsers(dest="config_command", required=True)
+    show = config_sub.add_parser("show", help="print PRESET resolved, every key with its value")
+    show.add_argument("preset", metavar="PRESET")
+    show.add_argument("--set", dest="sets", action="append", default=[], metavar="TABLE.KEY=VALUE",
+                      help="an override, as qweb train takes it")
+    show.set_defaults(func=cmd_config)
+
     p = sub.add_parser("eval", help="evaluate a policy (oracle, random or a checkpoint)")
     _add_task_arguments(p)
     p.add_argument("--policy", default="oracle", help="oracle, random, or a checkpoint path")
@@ -187,7 +238,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a checkpoint acts without repeating an action in a page state it has been in this episode "
                    "(on anyway when it was trained with --avoid-loops)")
     p.add_argument("--episodes", type=positive_int, default=100, help="episodes to run (default: 100)")
-    p.add_argument("--seed", type=episode_seed, default=0, help="episode i uses seed SEED+i (default: 0)")
+    p.add_argument("--seed", type=episode_seed, default=TEST_SEED_BASE,
+                   help=f"episode i uses seed SEED+i (default: {TEST_SEED_BASE}, the test block, which no training "
+                   "or validation episode uses)")
     p.add_argument("--element-cap", type=element_cap, default=100, help="most DOM elements observed (default: 100)")
     p.add_argument("--warm-start-p", type=probability, default=0.0, metavar="P",
                    help="start each episode warm-started: the oracle pre-solves each goal item with probability P "

@@ -9,13 +9,14 @@ from __future__ import annotations
 import argparse
 import json
 
-from trainers.seeding import EVAL_SEED_BASE as EVAL_SEED  # held out from every run's training seeds
+from trainers.seeding import TEST_SEED_BASE as EVAL_SEED  # the test block: no training or validation episode
 
 
 def run_demo(args: argparse.Namespace) -> int:
     """Train, evaluate and record; returns the exit status."""
     from browser_env import make_env
     from browser_env.tasks import get_task
+    from trainers.checkpoint import load_checkpoint
     from trainers.cli import build_parser
     from trainers.evaluate import make_checkpoint_policy
     from trainers.out_folder import claim_out_folder
@@ -34,9 +35,10 @@ def run_demo(args: argparse.Namespace) -> int:
         train_argv = ["train", "--task", args.task, "--steps", str(args.steps), "--out", str(train_dir),
                       "--seed", str(args.seed)]
         # Continue the run, or start it again where an earlier demo stopped before its first checkpoint.
-        train_argv.append("--resume" if (train_dir / "checkpoint.pt").exists() else "--overwrite")
-        train_args = build_parser().parse_args(train_argv + extra)
-        run_train(train_args)
+        ckpt = train_dir / "checkpoint.pt"
+        train_argv.append("--resume" if ckpt.exists() else "--overwrite")
+        if not ckpt.exists() or load_checkpoint(ckpt).counters["global_step"] < args.steps:
+            run_train(build_parser().parse_args(train_argv + extra))
         policy = make_checkpoint_policy(train_dir / "checkpoint.pt")
         with claim_out_folder(out / "record", "record", overwrite=True) as record_dir:
             env = make_env(args.task)

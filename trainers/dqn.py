@@ -8,12 +8,10 @@ stored and counted in env order as if it were its own step of the one-env loop.
 
 Choices worth knowing:
 
-- Truncation is terminal for the target. The step limit is part of the task here: the
-  step that reaches it is a failure with reward -1 already (docs/observation.md), so
-  bootstrapping past it would count the value of a lost episode on top of its penalty.
-  The observation has no clock either, so the state after a truncation is no different
-  from a mid-episode one; treating it as terminal keeps the value of "the limit is near"
-  at the failure the env actually gives.
+- Gymnasium's contract, as the env keeps it: the step limit is part of the task here, so
+  the env reports reaching it as ``terminated`` (a failure with reward -1, nothing to
+  bootstrap); ``truncated`` means a crash or a watchdog kill cut the episode from outside,
+  and its waiting transitions are dropped: the state after it is no state of the task.
 - The next observation of a final step is never encoded: the target ignores it
   (``1 - done``), so the step's own observation is stored in its place.
 - Reward augmentation (section 4.2) is applied here, not in the env, so the replay keeps
@@ -72,7 +70,7 @@ from trainers.metrics import EpisodeWindow, MetricsWriter, Timers
 from trainers.replay import ReplayBuffer
 from trainers.rollout import run_episodes
 from trainers.run_folder import RunFolder
-from trainers.schedules import check_curriculum, curriculum_options, exploration_eps, learning_rate
+from trainers.schedules import check_curriculum, curriculum_options, exploration_eps, learning_rate, resolve_schedules
 from trainers.seeding import EVAL_SEED_BASE, seed_everything, train_seed
 
 logger = logging.getLogger(__name__)
@@ -107,18 +105,24 @@ class Trainer(RunFolder):
         progress: bool = True,
         env_kwargs: dict[str, Any] | None = None,
         init_from: str | Path | None = None,
+        run_info: dict[str, Any] | None = None,
     ) -> None:
         """Build networks, optimizer and buffer; restore them when resuming.
 
         ``init_from``: a checkpoint whose vocabulary and weights a new run starts from
         (``checkpoint.grown_state``); its counters, replay and optimizer are not taken.
+        ``run_info``: what ``qweb train`` needs to continue the run from its checkpoint alone
+        (preset, task, trainer, element cap, ...), saved in every checkpoint.
+
+        A new run saves its schedules in absolute env steps (``schedules.resolve_schedules``):
+        a resume continues them to any later step and never re-plans them; a resume must be
+        given the checkpoint's own configs (``run_folder.configs_from_checkpoint``).
         """
-        self.task, self.model_config, self.dqn = task, model_config, dqn
+        self.task, self.model_config = task, model_config
+        self.dqn = dqn if resume else resolve_schedules(dqn, int(total_steps))
         self.reward, self.curriculum = reward, curriculum
         self.total_steps, self.progress = int(total_steps), progress
-        # The run the exploration schedule was planned for: the first piece's total_steps, kept
-        # by every resume, so that continuing a run to more steps never raises epsilon again.
-        self.schedule_steps = self.total_steps
+        self.run_info = dict(run_info or {})
         self.env_kwargs = dict(env_kwargs or {})
         if dqn.num_envs < 1:
             raise ValueError(f"num_envs must be at least 1, got {dqn.num_envs}")
@@ -144,6 +148,9 @@ class Trainer(RunFolder):
         self.last_eval: dict[str, Any] = {}
         self.best_score: tuple[float, ...] | None = None
         self.init_from = str(init_from) if init_from else None
+        self.window = EpisodeWindow(100)  # restored on resume, so the logged means continue as they were
+        self.running_at_save: list[dict | None] = []  # restored on resume (``resume_running``)
+        self._episodes: list[Episode | None] = []
         if resume:
             self._restore()
             if init_from and str(init_from) != self.init_from:  # the same command may continue its run
@@ -153,13 +160,12 @@ class Trainer(RunFolder):
             self.vocab = Vocabulary.from_dict(init_weights(self.model, init_from))
             self.target.load_state_dict(self.model.state_dict())
         self.metrics = MetricsWriter(self.out / "metrics.jsonl", resume_step=self.global_step if resume else None)
-        self.window = EpisodeWindow(100)
 
     # ---------------------------------------------------------------- pieces --
-    def encode(self, obs: dict) -> Any:
-        """Encode an observation, growing the vocabulary (training)."""
+    def encode(self, obs: dict, grow: bool = True) -> Any:
+        """Encode an observation, growing the vocabulary (training; not when replaying steps it has counted)."""
         with self.timers.time("encode"):
-            return encode_observation(obs, self.vocab, self.model_config, grow=True)
+            return encode_observation(obs, self.vocab, self.model_config, grow=grow)
 
     def make_envs(self) -> SingleEnv | VectorEnvs:
         """The training env(s): ``gymnasium.make``, or ``gymnasium.make_vec`` for ``num_envs`` > 1."""
@@ -195,7 +201,63 @@ class Trainer(RunFolder):
                 obs, info = self._reset_grouped(envs, {env: plans[env]}, seeds)[env]
             episodes[env] = Episode(enc=self.encode(obs), potential=float(info["potential"]), level=plans[env][1],
                                     nstep=NStepAccumulator(self.dqn.n_steps, self.dqn.gamma),
-                                    noops=self._noop_memory(), key=page_key(obs))
+                                    noops=self._noop_memory(), key=page_key(obs), seed=seeds[env],
+                                    options=plans[env][0])
+
+    def advance(self, ep: Episode, row: torch.Tensor, result: tuple, replay: bool = False) -> tuple[bool, list]:
+        """Take one env step's result into its episode; returns (episode over, transitions ready to store).
+
+        The step limit is a terminal failure (the env says terminated); truncated is a crash or
+        a watchdog kill, whose next state is no state of the task: the episode's waiting
+        transitions are dropped, never stored as a failure.
+        """
+        next_obs, reward, terminated, truncated, info = result
+        done = terminated or truncated
+        learn_reward = float(reward)
+        if self.reward.augment:  # section 4.2
+            learn_reward += potential_reward(ep.potential, float(info["potential"]), self.reward.gamma)
+        ep.potential = float(info["potential"])
+        if ep.noops is not None and not done:
+            ep.noops.acted(ep.key, row.tolist())
+            ep.key = page_key(next_obs)
+            ep.noops.observe(ep.key)
+        next_enc = ep.enc if done else self.encode(next_obs, grow=not replay)
+        ready: list = []
+        if truncated and not terminated:
+            ep.nstep.pending.clear()
+        else:
+            ready = ep.nstep.add(ep.enc, row, learn_reward, next_enc, terminated)
+        ep.enc = next_enc
+        ep.reward += float(reward)
+        ep.length += 1
+        ep.actions.append([int(x) for x in row.tolist()])
+        return done, ready
+
+    def resume_running(self, envs: SingleEnv | VectorEnvs, episodes: list[Episode | None]) -> None:
+        """Bring back the episode a stopped one-env run was inside (``running`` in its checkpoint).
+
+        Same seed and same actions give the same pages (the env's contract), so the episode is
+        reset and its actions replayed, through :meth:`advance` as when they were taken; what
+        they stored then is in the replay already, and what waited for its n-step return waits
+        again. The run then goes on as the uninterrupted one does (the vocabulary, saved after
+        those steps, is not counted again; a waiting step's encoding can differ only where a word
+        reached ``min_word_count`` later in the same episode).
+        """
+        for i, saved in enumerate(self.running_at_save):
+            if saved is None or i >= len(episodes):
+                continue
+            (obs, info), = envs.reset([i], [int(saved["seed"])], saved["options"] or None)
+            ep = Episode(enc=self.encode(obs, grow=False), potential=float(info["potential"]), level=float(saved["level"]),
+                         nstep=NStepAccumulator(self.dqn.n_steps, self.dqn.gamma), noops=self._noop_memory(),
+                         key=page_key(obs), seed=int(saved["seed"]), options=saved["options"])
+            for action in saved["actions"]:
+                step = {"element": action[0], "kind": action[1], "field": action[2]}
+                done, _ = self.advance(ep, torch.tensor(action), envs.step([step])[0], replay=True)
+                if done:
+                    raise CheckpointError(f"{self.out}: replaying the running episode ended it early; the page "
+                                          "does not give the same steps for the same seed and actions")
+            episodes[i] = ep
+        self.running_at_save = []
 
     def _noop_memory(self) -> NoopMemory | None:
         """A new episode's no-op (or loop) memory, when the config asks for one."""
@@ -250,12 +312,15 @@ class Trainer(RunFolder):
             next_eval = self._next_multiple(dqn.eval_interval)
             next_ckpt = self._next_multiple(dqn.checkpoint_interval)
             episodes: list[Episode | None] = [None] * n
-            self.start_episodes(envs, episodes, every)
+            self._episodes = episodes  # what the last save records of the episodes still running
+            if self.running_at_save:
+                self.resume_running(envs, episodes)
+            self.start_episodes(envs, episodes, [i for i in every if episodes[i] is None])
             last: dict[str, float] = {}
             while self.global_step < self.total_steps:
                 # 1. collect: one step of the behaviour policy in every running env (Algorithm 2:
                 # sample Cat(o)), one forward pass for all of them.
-                eps = exploration_eps(dqn, self.schedule_steps, self.global_step)
+                eps = exploration_eps(dqn, self.total_steps, self.global_step)
                 running = [i for i in every if episodes[i] is not None]
                 with self.timers.time("act"), torch.no_grad():
                     q = self.model(collate([episodes[i].enc for i in running]))
@@ -273,24 +338,12 @@ class Trainer(RunFolder):
                     if self.global_step >= self.total_steps:
                         break  # the run ends inside this batched step; the other envs' steps are dropped
                     ep = episodes[i]
-                    next_obs, reward, terminated, truncated, info = results[i]
-                    done = terminated or truncated
-                    learn_reward = float(reward)
-                    if self.reward.augment:  # section 4.2
-                        learn_reward += potential_reward(ep.potential, float(info["potential"]), self.reward.gamma)
-                    ep.potential = float(info["potential"])
-                    if ep.noops is not None and not done:
-                        ep.noops.acted(ep.key, row.tolist())
-                        ep.key = page_key(next_obs)
-                        ep.noops.observe(ep.key)
-                    next_enc = ep.enc if done else self.encode(next_obs)
+                    info = results[i][4]
                     # 2. store (as n-step transitions)
-                    for transition in ep.nstep.add(ep.enc, row, learn_reward, next_enc, done):
+                    done, ready = self.advance(ep, row, results[i])
+                    for transition in ready:
                         self.rb.add(*transition)
-                    ep.enc = next_enc
                     self.global_step += 1
-                    ep.reward += float(reward)
-                    ep.length += 1
                     bar.update(1)
                     # 3-4. sample and update
                     if self.global_step >= dqn.learning_starts and self.global_step % dqn.train_freq == 0:

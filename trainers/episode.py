@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from agent import NoopMemory
@@ -45,3 +45,13 @@ class Episode:
     """Its no-ops so far (``DQNConfig.avoid_noops``)."""
     key: int = 0
     """``agent.page_key`` of the current observation (with ``noops``)."""
+    seed: int = 0
+    """Page seed it was reset with."""
+    options: dict = field(default_factory=dict)
+    """Reset options it was started with (the curriculum's)."""
+    actions: list[list[int]] = field(default_factory=list)
+    """Action rows taken so far (a stopped run replays them on resume)."""
+
+    def replay_state(self) -> dict[str, Any]:
+        """What a checkpoint keeps to bring the episode back (``Trainer.resume_running``)."""
+        return {"seed": self.seed, "options": dict(self.options), "level": self.level, "actions": list(self.actions)}

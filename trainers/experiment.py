@@ -29,11 +29,17 @@ def train_run(argv: list[str], out: str | Path) -> None:
         TrainingFailed: when training exits with an error.
     """
     from trainers.cli import main as qweb
+    from trainers.train_spec import sets_from_flags
 
     out = Path(out)
-    full = ["train", *argv, "--out", str(out)]
+    # The scripts that made the rows before presets pass config flags; they are preset keys now.
+    argv, sets = sets_from_flags(list(argv))
     if (out / "checkpoint.pt").exists():
-        full.append("--resume")
+        # A resume reads the run from its checkpoint: only --steps (and the progress flag) go along.
+        steps = argv[argv.index("--steps") + 1] if "--steps" in argv else None
+        full = ["train", "--out", str(out), "--resume", "--no-progress", *(["--steps", steps] if steps else [])]
+    else:
+        full = ["train", *argv, "--out", str(out), *(x for s in sets for x in ("--set", s))]
     if qweb(full) != 0:
         raise TrainingFailed(f"qweb {' '.join(full)} failed")
 

@@ -38,7 +38,7 @@ from trainers.learner import set_learning_rate
 from trainers.metrics import EpisodeWindow, MetricsWriter, Timers
 from trainers.plot import plot_learning_curve
 from trainers.replay import ReplayBuffer, ReplayFormatError
-from trainers.schedules import exploration_eps, learning_rate, resume_ignores
+from trainers.schedules import exploration_eps, learning_rate
 from trainers.seeding import capture_rng, eval_seed, restore_rng, seed_everything, train_seed
 
 logger = logging.getLogger(__name__)
@@ -249,8 +249,8 @@ class INETTrainer:
         ckpt = load_checkpoint(self.out / CHECKPOINT_NAME)
         if ckpt.extra.get("kind") != KIND:
             raise CheckpointError(f"{self.out}: the checkpoint there is not an INET run")
-        free = resume_ignores(ckpt, self.dqn, self.total_steps)
-        check_compatible(ckpt, task=self.task, configs=self.configs(), ignore=free)
+        # A field added since the checkpoint was written (dqn.exploration_steps) compares as its default.
+        check_compatible(ckpt, task=self.task, configs=self.configs(), defaults={"dqn": dataclasses.asdict(DQNConfig())})
         try:
             from agent import EncodedObs
 

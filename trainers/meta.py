@@ -161,14 +161,15 @@ class MetaTaskEnv(gym.Env):
         sat = satisfied(obs["elements"], self.goals)
         potential = sum(sat) / max(1, len(sat))
         done = terminated or truncated
-        success = bool(terminated and all(sat) and "navigated" not in web_info)
+        # The page's own end (its submit) with the generated goal held; the step limit is no such end.
+        success = bool(terminated and all(sat) and "navigated" not in web_info and not web_info.get("step_limit"))
         reward = task_reward(done, success)
         if self.dense_reward:
             reward += potential_reward(self._potential, potential, self.gamma)
         self._potential = potential
         info = {"success": success, "potential": potential, "satisfied": sat,
                 "invalid_action": web_info.get("invalid_action"), "elements_dropped": web_info.get("elements_dropped", 0),
-                "steps": web_info.get("steps", 0)}
+                "steps": web_info.get("steps", 0), **({"step_limit": True} if web_info.get("step_limit") else {})}
         return obs, reward, terminated, truncated, info
 
     def close(self) -> None:

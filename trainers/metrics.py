@@ -101,6 +101,16 @@ class EpisodeWindow:
         self.reward.append(float(reward))
         self.length.append(float(length))
 
+    def state(self) -> dict[str, list[float]]:
+        """The window as plain lists (saved in a checkpoint)."""
+        return {"success": list(self.success), "reward": list(self.reward), "length": list(self.length)}
+
+    def load(self, state: dict[str, list[float]]) -> None:
+        """Refill the window from :meth:`state`."""
+        for name in ("success", "reward", "length"):
+            getattr(self, name).clear()
+            getattr(self, name).extend(float(x) for x in state.get(name, ()))
+
     def summary(self) -> dict[str, float]:
         """Means over the window, NaN when empty."""
         def mean(xs: deque[float]) -> float:

@@ -41,8 +41,10 @@ MARKER_NAME = ".qweb-run.json"
 LOCK_NAME = ".qweb-run.lock"
 MARKER_FORMAT = "qweb-run"
 _TRAIN_FILES = ("metrics.jsonl", "metrics.jsonl.tmp", "checkpoint.pt", "checkpoint.pt.tmp", "replay.pt",
-                "replay.pt.tmp", "best.pt", "best.pt.tmp", "learning_curve.png", "learning_curve.tmp.png",
-                "summary.json", "tb/events.out.tfevents.*")  # tb/: trainers.metrics.TENSORBOARD_DIR
+                "replay.pt.tmp", "replay.next.pt", "replay.next.pt.tmp", "best.pt", "best.pt.tmp",
+                "learning_curve.png", "learning_curve.tmp.png", "summary.json",
+                "tb/events.out.tfevents.*",  # tb/: trainers.metrics.TENSORBOARD_DIR
+                "init/*")  # init/NAME/: the run of the preset this one starts from (run.init_from = "preset:NAME")
 _EPISODE = "episode_[0-9][0-9][0-9]*"
 
 

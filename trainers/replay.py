@@ -214,8 +214,12 @@ class ReplayBuffer:
         )
 
     # ------------------------------------------------------------ persistence --
-    def state_dict(self) -> dict[str, Any]:
-        """The buffer as tensors plus one JSON string (safe for ``weights_only`` loading)."""
+    def state_dict(self, tag: int | None = None) -> dict[str, Any]:
+        """The buffer as tensors plus one JSON string (safe for ``weights_only`` loading).
+
+        ``tag`` is stored with it (the run folder's global step), so a checkpoint can tell its own
+        replay file from one written just before or after it.
+        """
         n = len(self)
         unique: list[Any] = []
         index: dict[int, int] = {}
@@ -236,6 +240,7 @@ class ReplayBuffer:
             "full": self.full,
             "rng": self.rng.bit_generator.state,
             "obs": obs_meta,
+            "tag": tag,
         }
         return {
             "format": REPLAY_FORMAT,
@@ -251,7 +256,7 @@ class ReplayBuffer:
             },
         }
 
-    def load_state_dict(self, state: dict[str, Any], obs_cls: type) -> None:
+    def load_state_dict(self, state: dict[str, Any], obs_cls: type) -> int | None:
         """Restore from :meth:`state_dict` output.
 
         Args:
@@ -282,13 +287,14 @@ class ReplayBuffer:
             raise ReplayFormatError(f"replay file is inconsistent: {exc}") from exc
         self.pos, self.full = int(meta["pos"]), bool(meta["full"])
         self.rng.bit_generator.state = meta["rng"]
+        return meta.get("tag")
 
-    def save(self, path: str | os.PathLike) -> None:
-        """Write the buffer with its digest, atomically (temp file, then ``os.replace``)."""
-        save_verified(self.state_dict(), Path(path))
+    def save(self, path: str | os.PathLike, tag: int | None = None) -> None:
+        """Write the buffer (and ``tag``) with its digest, atomically (temp file, then ``os.replace``)."""
+        save_verified(self.state_dict(tag), Path(path))
 
-    def load(self, path: str | os.PathLike, obs_cls: type) -> None:
-        """Restore from a file written by :meth:`save`.
+    def load(self, path: str | os.PathLike, obs_cls: type) -> int | None:
+        """Restore from a file written by :meth:`save`; returns the tag it was saved with (None: none).
 
         Raises:
             ReplayFormatError: when the file cannot be read safely, is corrupt (CRC or digest)
@@ -305,4 +311,4 @@ class ReplayBuffer:
             raise ReplayFormatError(f"corrupt replay file {path}: {exc}") from exc
         except Exception as exc:  # noqa: BLE001 - torch raises many types for bad files
             raise ReplayFormatError(f"cannot read replay file {path}: {str(exc).splitlines()[0]}") from exc
-        self.load_state_dict(state, obs_cls)
+        return self.load_state_dict(state, obs_cls)

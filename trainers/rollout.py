@@ -86,11 +86,14 @@ def run_episodes(
             ``{"warm_start_p": 0.5}`` (episodes that start warm-started).
 
     Returns:
-        ``{task, policy, episodes, success_rate, mean_reward, mean_steps, per_episode}``
-        where ``per_episode`` rows are ``{seed, fields, success, reward, steps, truncated,
-        potential_start, potential_max}``: ``truncated`` when the step limit ended it,
-        ``potential_start`` the share of goal items that held at reset and ``potential_max``
-        the largest share that held at once (``info["potential"]``, 0 when absent). With
+        ``{task, policy, episodes, success_rate, mean_reward, mean_steps, browser_crashes,
+        per_episode}`` where ``per_episode`` rows are ``{seed, fields, success, reward, steps,
+        step_limit, browser_crash, potential_start, potential_max}``: ``step_limit`` when the
+        step limit ended it (a failure the env reports as terminated), ``browser_crash`` when
+        the browser's death cut it short (the env truncates it, with ``info["browser_crashed"]``;
+        a failure here, counted by ``browser_crashes`` so a success rate can be read with it),
+        ``potential_start`` the share of goal items that held at reset and ``potential_max`` the
+        largest share that held at once (``info["potential"]``, 0 when absent). With
         ``reset_options``, rows also name the goal items ``missing_start`` at reset.
     """
     rows = []
@@ -111,7 +114,8 @@ def run_episodes(
             done = terminated or truncated
             reached = max(reached, float(info.get("potential", 0.0)))
         row = {"seed": ep_seed, "fields": fields, "success": bool(info["success"]), "reward": round(total, 6),
-               "steps": steps, "truncated": bool(truncated and not terminated), "potential_start": round(start, 6),
+               "steps": steps, "step_limit": bool(info.get("step_limit")),
+               "browser_crash": bool(truncated and info.get("browser_crashed")), "potential_start": round(start, 6),
                "potential_max": round(reached, 6)}
         if reset_options:
             row["missing_start"] = missing
@@ -126,5 +130,6 @@ def run_episodes(
         "success_rate": sum(r["success"] for r in rows) / n,
         "mean_reward": round(sum(r["reward"] for r in rows) / n, 6),
         "mean_steps": sum(r["steps"] for r in rows) / n,
+        "browser_crashes": sum(bool(r.get("browser_crash")) for r in rows),
         "per_episode": rows,
     }

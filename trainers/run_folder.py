@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import os
 import time
 from typing import Any
 
@@ -17,13 +18,15 @@ from trainers.checkpoint import Checkpoint, CheckpointError, check_compatible, l
 from trainers.metrics import Timers
 from trainers.plot import plot_learning_curve
 from trainers.replay import ReplayFormatError
-from trainers.schedules import resume_ignores
+from trainers.schedules import legacy_dqn_config
 from trainers.seeding import capture_rng, restore_rng
 
 logger = logging.getLogger(__name__)
 
 CHECKPOINT_NAME = "checkpoint.pt"
 REPLAY_NAME = "replay.pt"
+REPLAY_NEXT_NAME = "replay.next.pt"
+"""The replay of a save in progress: written before checkpoint.pt, renamed to replay.pt after it."""
 BEST_NAME = "best.pt"
 """The policy of the best periodic evaluation so far (``RunFolder.keep_best``)."""
 
@@ -40,9 +43,15 @@ class RunFolder:
         return {name: dataclasses.asdict(c) for name, c in self._config_objects().items()}
 
     def save(self) -> None:
-        """Write replay.pt then checkpoint.pt (each atomically), then the learning curve."""
-        self.rb.save(self.out / REPLAY_NAME)
+        """Write the replay, then checkpoint.pt (each atomically), then the learning curve.
+
+        A kill may land anywhere in between: the new replay goes to replay.next.pt first and
+        becomes replay.pt only once checkpoint.pt is written, and each carries the step it was
+        saved at, so a resume always finds the replay of its own checkpoint (``_restore``).
+        """
+        self.rb.save(self.out / REPLAY_NEXT_NAME, tag=self.global_step)
         save_checkpoint(self.out / CHECKPOINT_NAME, self._checkpoint())
+        os.replace(self.out / REPLAY_NEXT_NAME, self.out / REPLAY_NAME)
         self.plot()
 
     def _checkpoint(self, **extra: Any) -> Checkpoint:
@@ -61,7 +70,12 @@ class RunFolder:
                 "replay_len": len(self.rb),
                 "elapsed_seconds": self.elapsed(),
                 "timers": dict(self.timers.seconds),
-                "schedule_steps": self.schedule_steps, "total_steps": self.total_steps,
+                "total_steps": self.total_steps,
+                "run": {**self.run_info, "steps": self.total_steps} if self.run_info else {},
+                "window": self.window.state(),
+                # One env: the episode the run stopped inside, replayed on resume (Trainer.resume_running).
+                "running": [e.replay_state() if e is not None else None for e in self._episodes]
+                if self.dqn.num_envs == 1 else [],
                 **({"init_from": self.init_from} if self.init_from else {}),
                 **extra,
             },
@@ -89,15 +103,15 @@ class RunFolder:
 
     def _restore(self) -> None:
         ckpt = load_checkpoint(self.out / CHECKPOINT_NAME)
+        ckpt.configs["dqn"] = saved = legacy_dqn_config(ckpt.configs.get("dqn", {}), ckpt.extra)
+        # A caller that leaves a schedule to be planned (0) takes the plan the run was saved with.
+        if self.dqn.exploration_steps == 0:
+            self.dqn = dataclasses.replace(self.dqn, exploration_steps=saved.get("exploration_steps", 0))
+        if self.dqn.final_learning_rate > 0 and self.dqn.lr_decay_steps == 0:
+            self.dqn = dataclasses.replace(self.dqn, lr_decay_steps=saved.get("lr_decay_steps", 0))
         defaults = {name: dataclasses.asdict(type(c)()) for name, c in self._config_objects().items()}
-        free = resume_ignores(ckpt, self.dqn, self.total_steps, self.curriculum)
-        check_compatible(ckpt, task=self.task, configs=self.configs(), defaults=defaults, ignore=free)
-        try:
-            self.rb.load(self.out / REPLAY_NAME, obs_cls=EncodedObs)
-        except ReplayFormatError as exc:
-            raise CheckpointError(f"cannot resume from {self.out}: {exc}") from exc
-        if (self.rb.pos, len(self.rb)) != (ckpt.extra.get("replay_pos"), ckpt.extra.get("replay_len")):
-            raise CheckpointError(f"{self.out}: replay.pt does not belong to checkpoint.pt (interrupted save?)")
+        check_compatible(ckpt, task=self.task, configs=self.configs(), defaults=defaults)
+        self._restore_replay(ckpt)
         self.vocab = Vocabulary.from_dict(ckpt.vocab)
         self.model.load_state_dict(ckpt.model)
         self.target.load_state_dict(ckpt.target)
@@ -108,11 +122,37 @@ class RunFolder:
         self.updates = ckpt.counters.get("updates", 0)
         self.elapsed_before = float(ckpt.extra.get("elapsed_seconds", 0.0))
         self.timers = Timers(ckpt.extra.get("timers"))
-        self.schedule_steps = int(ckpt.extra.get("schedule_steps", self.total_steps))  # older checkpoints: none saved
         self.init_from = ckpt.extra.get("init_from")
+        self.run_info = self.run_info or ckpt.extra.get("run") or {}
+        self.window.load(ckpt.extra.get("window") or {})
+        self.running_at_save = list(ckpt.extra.get("running") or [])
         if (self.out / BEST_NAME).exists():  # it may be newer than checkpoint.pt, so its own score counts
             self.best_score = tuple(load_checkpoint(self.out / BEST_NAME).extra.get("best_score", ())) or None
         logger.info("resumed %s at step %d, episode %d", self.out, self.global_step, self.episodes)
+
+    def _restore_replay(self, ckpt: Checkpoint) -> None:
+        """Load the replay saved with ``ckpt``: replay.next.pt when the kill fell after checkpoint.pt, else replay.pt."""
+        step = int(ckpt.counters["global_step"])
+        nxt = self.out / REPLAY_NEXT_NAME
+        if nxt.exists():
+            try:
+                if self.rb.load(nxt, obs_cls=EncodedObs) == step:
+                    os.replace(nxt, self.out / REPLAY_NAME)
+                    return self._check_replay(ckpt)
+            except ReplayFormatError:
+                logger.info("%s: an interrupted save left %s; using %s", self.out, nxt.name, REPLAY_NAME)
+            nxt.unlink()  # the save that wrote it never reached checkpoint.pt
+        try:
+            tag = self.rb.load(self.out / REPLAY_NAME, obs_cls=EncodedObs)
+        except ReplayFormatError as exc:
+            raise CheckpointError(f"cannot resume from {self.out}: {exc}") from exc
+        if tag is not None and tag != step:
+            raise CheckpointError(f"{self.out}: replay.pt was saved at step {tag}, checkpoint.pt at {step}")
+        return self._check_replay(ckpt)
+
+    def _check_replay(self, ckpt: Checkpoint) -> None:
+        if (self.rb.pos, len(self.rb)) != (ckpt.extra.get("replay_pos"), ckpt.extra.get("replay_len")):
+            raise CheckpointError(f"{self.out}: replay.pt does not belong to checkpoint.pt (interrupted save?)")
 
     def elapsed(self) -> float:
         """Wall-clock seconds of the run, including before a resume."""

@@ -5,14 +5,10 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from typing import TypeVar
 
 import numpy as np
 
-from trainers.checkpoint import Checkpoint, CheckpointError
 from trainers.config import CurriculumConfig, DQNConfig
-
-C = TypeVar("C", DQNConfig, CurriculumConfig)
 
 
 def linear_schedule(start: float, end: float, duration: int, step: int) -> float:
@@ -43,8 +39,6 @@ def exploration_eps(config: DQNConfig, total_steps: int, step: int) -> float:
     return linear_schedule(config.exploration_initial_eps, config.exploration_final_eps, duration, step)
 
 
-LR_SCHEDULE_FIELDS = frozenset({"final_learning_rate", "lr_decay_start", "lr_decay_steps", "lr_corners"})
-"""The DQNConfig fields of the learning-rate schedule."""
 
 
 @functools.lru_cache(maxsize=16)
@@ -92,73 +86,40 @@ def learning_rate(config: DQNConfig, total_steps: int, step: int) -> float:
     return prev[1]
 
 
-def same_learning_rates(a: DQNConfig, a_total: int, b: DQNConfig, b_total: int, step: int) -> bool:
-    """Whether two schedules give every step from 0 to ``step`` the same step size.
+def resolve_schedules(config: DQNConfig, total_steps: int) -> DQNConfig:
+    """The config with every schedule in absolute env steps, as a new run saves it.
 
-    Both are piecewise linear with corners where a decay starts and ends, so agreeing at
-    those corners and at both ends is agreeing everywhere in between.
+    ``exploration_steps`` 0 becomes ``exploration_fraction`` of ``total_steps`` (the first
+    ``--steps`` of the run) and a decay lasting "until --steps" (``lr_decay_steps`` 0) gets its
+    length. A checkpoint then holds a run whose steps depend on nothing but the env step: a
+    resume to more steps continues it, never re-plans it.
     """
-    corners = {0, step}
-    for c, total in ((a, a_total), (b, b_total)):
-        if c.final_learning_rate > 0:
-            corners |= {c.lr_decay_start, c.lr_decay_start + (c.lr_decay_steps or total - c.lr_decay_start)}
-            corners |= {t for t, _ in lr_corners(c)}
-    return all(math.isclose(learning_rate(a, a_total, t), learning_rate(b, b_total, t), rel_tol=1e-9, abs_tol=1e-15)
-               for t in corners if 0 <= t <= step)
+    changes: dict[str, int] = {}
+    if config.exploration_steps == 0:
+        changes["exploration_steps"] = max(1, int(config.exploration_fraction * total_steps))
+    if config.final_learning_rate > 0 and config.lr_decay_steps == 0:
+        changes["lr_decay_steps"] = max(1, total_steps - config.lr_decay_start)
+    return dataclasses.replace(config, **changes) if changes else config
 
 
-def _saved(cls: type[C], saved: dict) -> C:
-    """A config rebuilt from a checkpoint's dict; fields it lacks (written before they existed) take defaults."""
-    known = {f.name for f in dataclasses.fields(cls)}
-    return cls(**{k: v for k, v in saved.items() if k in known})
+def legacy_dqn_config(saved: dict, extra: dict) -> dict:
+    """A checkpoint's DQN config dict written before schedules were absolute, made absolute.
 
-
-def resume_may_change(saved: dict, saved_total: int, config: DQNConfig, total: int,
-                      step: int) -> dict[str, frozenset[str]] | None:
-    """The DQN fields a resume at ``step`` may change: ``check_compatible``'s ``ignore``.
-
-    Args:
-        saved: the checkpoint's DQN config as a dict (fields it lacks take their defaults).
-        saved_total: the --steps of the run piece that wrote the checkpoint.
-        config: the DQN config the resumed run asks for.
-        total: the resumed run's --steps.
-        step: the checkpoint's env step.
-
-    Returns:
-        ``{"dqn": LR_SCHEDULE_FIELDS}`` when both learning-rate schedules gave every step so far
-        the same step size (the resumed run is then the one the new flags give from scratch),
-        else None (``check_compatible`` then names the fields that differ).
-
-    Raises:
-        CheckpointError: the flags are the same, but a decay that lasts until --steps would be
-            stretched to a new --steps, changing the step sizes of steps already taken.
+    Such a run planned epsilon over ``exploration_fraction`` of its first piece's --steps
+    (``extra["schedule_steps"]``) and a decay with ``lr_decay_steps`` 0 until the --steps of
+    the piece that wrote the checkpoint (``extra["total_steps"]``).
     """
-    old = _saved(DQNConfig, saved)
-    if same_learning_rates(old, saved_total, config, total, step):
-        return {"dqn": LR_SCHEDULE_FIELDS}
-    if old.final_learning_rate > 0 and all(getattr(old, f) == getattr(config, f)
-                                           for f in (*LR_SCHEDULE_FIELDS, "learning_rate")):
-        raise CheckpointError(
-            f"the step size decays until --steps (lr_decay_steps 0), so continuing from step {step} to "
-            f"{total} instead of {saved_total} would change the rates of steps already taken; pass "
-            f"--lr-decay-steps {saved_total - old.lr_decay_start} to hold the final rate after the decay")
-    return None
-
-
-def resume_ignores(ckpt: Checkpoint, config: DQNConfig, total: int,
-                   curriculum: CurriculumConfig | None = None) -> dict[str, frozenset[str]]:
-    """Every config field a resume from ``ckpt`` may change: ``check_compatible``'s ``ignore``.
-
-    The learning-rate schedule (``resume_may_change``, with the --steps of the piece that wrote
-    the checkpoint; one saved without them ran to its end) and, given ``curriculum``, its mix
-    (``curriculum_resume_ignores``).
-    """
-    step = int(ckpt.counters["global_step"])
-    free = resume_may_change(ckpt.configs.get("dqn", {}), int(ckpt.extra.get("total_steps", step)), config, total,
-                             step) or {}
-    if curriculum is not None:
-        free |= curriculum_resume_ignores(ckpt.configs.get("curriculum", {}), curriculum, step) or {}
-    return free
+    if "exploration_steps" in saved:
+        return saved
+    out = dict(saved, exploration_steps=0)
+    plan = int(extra.get("schedule_steps", extra.get("total_steps", 0)) or 0)
+    if plan:
+        frac = float(saved.get("exploration_fraction", DQNConfig.exploration_fraction))
+        out["exploration_steps"] = max(1, int(frac * plan))
+    total = int(extra.get("total_steps", 0) or 0)
+    if float(saved.get("final_learning_rate", 0) or 0) > 0 and not saved.get("lr_decay_steps") and total:
+        out["lr_decay_steps"] = max(1, total - int(saved.get("lr_decay_start", 0)))
+    return out
 
 
 def warm_start_p(config: CurriculumConfig, step: int) -> float:
@@ -195,8 +156,6 @@ def goal_subset_size(config: CurriculumConfig, step: int, n_goal: int) -> int:
     return int(min(n_goal, max(1, round(k))))
 
 
-MIX_FIELDS = frozenset({"mix_share", "mix_start"})
-"""The CurriculumConfig fields of the mixture that keeps curriculum episodes after the ramp."""
 
 
 def mix_begins(config: CurriculumConfig) -> float:
@@ -204,25 +163,6 @@ def mix_begins(config: CurriculumConfig) -> float:
     if config.kind == "none" or config.mix_share <= 0:
         return math.inf
     return config.mix_start or config.decay_steps
-
-
-def curriculum_resume_ignores(saved: dict, config: CurriculumConfig, step: int) -> dict[str, frozenset[str]] | None:
-    """The curriculum fields a resume at ``step`` may change: ``check_compatible``'s ``ignore``.
-
-    The mixture may be added, removed or changed as long as neither the checkpoint's nor the
-    new one had begun by ``step``: every episode so far then had the plan the new flags give.
-
-    Args:
-        saved: the checkpoint's curriculum config as a dict (fields it lacks take their defaults).
-        config: the curriculum config the resumed run asks for.
-        step: the checkpoint's env step.
-
-    Returns:
-        ``{"curriculum": MIX_FIELDS}`` when the mixtures agree on every step so far, else None.
-    """
-    old = _saved(CurriculumConfig, saved)
-    same = (old.mix_share, mix_begins(old)) == (config.mix_share, mix_begins(config))
-    return {"curriculum": MIX_FIELDS} if same or min(mix_begins(old), mix_begins(config)) >= step else None
 
 
 def _goal_subset(config: CurriculumConfig, k: int, n_goal: int, candidates: int, end: bool,

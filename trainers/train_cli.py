@@ -1,8 +1,9 @@
 """What ``qweb train`` and ``qweb record`` call (the parser itself lives in ``trainers.cli``).
 
-The options are generated from the config dataclasses (``trainers.config``), so every
-hyper-parameter has a flag with its docstring as help. This module is CLI code: it
-prints its summary.
+``qweb train`` takes a preset (or a task) and where to run it; every hyper-parameter is a key
+of the preset's tables, changed with ``--set TABLE.KEY=VALUE`` (``trainers.train_spec``), and
+``--resume`` reads the whole run back from its checkpoint. This module is CLI code: it prints
+its summary.
 """
 
 from __future__ import annotations
@@ -14,10 +15,12 @@ import sys
 from pathlib import Path
 
 from agent import QWebConfig
-from trainers.cli_types import element_cap, env_steps, episode_seed, int_in
-from trainers.config import CurriculumConfig, DQNConfig, RewardConfig, add_config_arguments, config_from_args
+from trainers.checkpoint import load_checkpoint
+from trainers.cli_types import element_cap, env_steps, episode_seed, int_in, run_seed
+from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
 from trainers.evaluate import GreedyPolicy, make_checkpoint_policy
 from trainers.out_folder import OVERWRITE_HELP, check_writable, claim_out_folder
+from trainers.train_spec import TrainSpec, fresh_spec, resumed_spec
 
 __all__ = [
     "add_record_arguments",
@@ -41,87 +44,106 @@ def _add(parser: argparse.ArgumentParser, flag: str, **kwargs: object) -> None:
 
 
 def add_train_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``qweb train`` (those already on ``parser`` are left alone)."""
-    _add(parser, "--task", required=True, help="task name, e.g. enter-text")
-    _add(parser, "--steps", type=env_steps, default=10_000, help="env steps to train in total (default: 10000)")
-    _add(parser, "--out", required=True, help="run folder (metrics.jsonl, checkpoint.pt, learning_curve.png)")
-    _add(parser, "--resume", action="store_true", help="continue the run in --out from its checkpoint.pt")
+    """Options of ``qweb train``: what to run and where; every hyper-parameter is a preset key (``--set``)."""
+    _add(parser, "--preset", default=None, metavar="NAME", help="a named preset (`qweb presets`; `qweb config show NAME`)")
+    _add(parser, "--task", default=None, help="train on this task with the default config (no preset)")
+    _add(parser, "--steps", type=env_steps, default=None,
+         help="env steps to train to (default: the preset's; 10000 without one; on --resume, the run's own)")
+    _add(parser, "--out", required=True, help="run folder (metrics.jsonl, checkpoint.pt, best.pt, learning_curve.png, tb/)")
+    _add(parser, "--seed", type=run_seed, default=None, help="training seed: episodes, init, exploration (default: 0)")
+    _add(parser, "--set", dest="sets", action="append", default=[], metavar="TABLE.KEY=VALUE",
+         help="override one preset key, e.g. dqn.batch_size=64 or model.shallow=true (repeatable; keys: "
+              "`qweb config show NAME`)")
+    _add(parser, "--resume", action="store_true",
+         help="continue the run in --out from its checkpoint.pt, with the config saved there (only --steps may grow)")
     _add(parser, "--overwrite", action="store_true", help=OVERWRITE_HELP)
     _add(parser, "--init-from", default=None, metavar="CKPT",
-         help="start a new run from CKPT's vocabulary and weights (counters, replay and optimizer fresh); the "
-              "config may add inputs or parts (such as --shallow-context), which start at zero weight; "
-              "with --resume it must name the run's own CKPT")
-    _add(parser, "--element-cap", type=element_cap, default=100, help="most DOM elements observed (default: 100)")
+         help="start from CKPT's vocabulary and weights (fresh counters, replay, optimizer); parts the config adds "
+              "start at zero weight")
+    _add(parser, "--trainer", choices=["dqn", "meta"], default=None,
+         help="dqn (default), or meta: MetaQWeb on tasks made by RRND and a frozen --inet")
+    _add(parser, "--inet", default=None, metavar="CKPT", help="--trainer meta: the INET checkpoint (qweb train-inet)")
     _add(parser, "--no-progress", action="store_true", help="hide the progress bar")
-    _add(parser, "--trainer", choices=["dqn", "meta"], default="dqn",
-         help="dqn: the task's own instructions and rewards; meta: MetaQWeb, tasks made by RRND and a frozen "
-         "--inet (default: dqn)")
-    _add(parser, "--inet", default=None, help="--trainer meta: the INET checkpoint (qweb train-inet)")
-    groups = (
-        ("model", QWebConfig, ""),
-        ("dqn", DQNConfig, None),
-        ("reward augmentation", RewardConfig, None),
-        ("curriculum", CurriculumConfig, None),
-    )
-    for title, cls, prefix in groups:
-        group = parser.add_argument_group(title)
-        skip = tuple(name for name in ("seed",) if _has_option(parser, f"--{name}"))
-        add_config_arguments(group, cls, prefix=prefix, skip=skip)
 
 
 def build_configs(args: argparse.Namespace) -> tuple[QWebConfig, DQNConfig, RewardConfig, CurriculumConfig]:
-    """The four configs from parsed ``qweb train`` arguments."""
-    return (
-        config_from_args(QWebConfig, args, prefix=""),
-        config_from_args(DQNConfig, args),
-        config_from_args(RewardConfig, args),
-        config_from_args(CurriculumConfig, args),
-    )
+    """The four configs of a new run from parsed ``qweb train`` arguments (``train_spec.fresh_spec``)."""
+    c = _fresh(args).configs
+    return c["model"], c["dqn"], c["reward"], c["curriculum"]
+
+
+def _fresh(args: argparse.Namespace) -> TrainSpec:
+    return fresh_spec(preset=args.preset, task=args.task, steps=args.steps, seed=args.seed, sets=tuple(args.sets),
+                      init_from=args.init_from, trainer=args.trainer, inet=args.inet)
+
+
+def _spec(args: argparse.Namespace, out: Path) -> TrainSpec:
+    """The run to train: from its checkpoint on --resume, else from the preset or task."""
+    if not args.resume:
+        return _fresh(args)
+    given = {"preset": args.preset, "task": args.task, "seed": args.seed, "init_from": args.init_from,
+             "trainer": args.trainer, "inet": args.inet}
+    return resumed_spec(load_checkpoint(out / "checkpoint.pt"), steps=args.steps, given=given, sets=tuple(args.sets))
 
 
 def run_train(args: argparse.Namespace) -> int:
     """Train; print the final evaluation. Returns the exit status."""
     from browser_env.tasks import get_task
-    from trainers.dqn import Trainer
 
-    get_task(args.task)  # an unknown task: UnknownTaskError, with the list of known ones
-    model_cfg, dqn_cfg, reward_cfg, curriculum_cfg = build_configs(args)
-    init_from = getattr(args, "init_from", None)
-    if init_from and not args.resume and not os.path.exists(init_from):
-        raise ValueError(f"--init-from: no checkpoint at {init_from}")
-    trainer_cls, extra = Trainer, ()
-    if getattr(args, "trainer", "dqn") == "meta":
-        from trainers.meta import MetaTrainer
-
-        if not args.inet or not os.path.exists(args.inet):
+    if not args.resume:  # a bad preset, task or value is refused before the folder is touched
+        spec = _fresh(args)
+        get_task(spec.task)
+        if spec.init_from and not spec.init_preset() and not os.path.exists(spec.init_from):
+            raise ValueError(f"--init-from: no checkpoint at {spec.init_from}")
+        if spec.trainer == "meta" and (not spec.inet or not os.path.exists(spec.inet)):
             raise ValueError("--trainer meta needs --inet CKPT, an existing INET checkpoint (qweb train-inet)")
-        trainer_cls, extra = MetaTrainer, (args.inet,)
     # The folder is checked, marked and locked for the whole run (trainers.out_folder).
     with claim_out_folder(args.out, "train", resume=args.resume, overwrite=getattr(args, "overwrite", False)) as out:
-        return _train_in(args, out, trainer_cls, extra, (model_cfg, dqn_cfg, reward_cfg, curriculum_cfg), init_from)
+        spec = _spec(args, out)
+        return _train_in(spec, out, resume=args.resume, progress=not args.no_progress and sys.stderr.isatty())
 
 
-def _train_in(args: argparse.Namespace, out: Path, trainer_cls: type, extra: tuple, configs: tuple,
-              init_from: str | None) -> int:
-    """``run_train`` inside its claimed run folder."""
-    model_cfg, dqn_cfg, reward_cfg, curriculum_cfg = configs
+def _init_checkpoint(spec: TrainSpec, out: Path, progress: bool) -> str | None:
+    """The checkpoint the run starts from: ``init_from``, or the final checkpoint of its ``preset:NAME`` run.
+
+    That run trains first, in ``OUT/init/NAME`` (continued there when an earlier try stopped), with the same seed.
+    """
+    name = spec.init_preset()
+    if name is None:
+        return spec.init_from
+    stage_out = out / "init" / name.replace("/", "__")
+    stage_ckpt = stage_out / "checkpoint.pt"
+    if stage_ckpt.exists():
+        stage = resumed_spec(load_checkpoint(stage_ckpt))
+        done = load_checkpoint(stage_ckpt).counters["global_step"] >= stage.steps
+    else:
+        stage, done = fresh_spec(preset=name, seed=spec.configs["dqn"].seed), False
+    if not done:
+        with claim_out_folder(stage_out, "train", resume=stage_ckpt.exists()) as folder:
+            _train_in(stage, folder, resume=stage_ckpt.exists(), progress=progress)
+    return str(stage_ckpt)
+
+
+def _train_in(spec: TrainSpec, out: Path, resume: bool, progress: bool) -> int:
+    """Train ``spec`` in its claimed run folder; print and write the summary."""
+    from trainers.dqn import Trainer
+
+    init_from = _init_checkpoint(spec, out, progress) if not resume else None
+    trainer_cls, extra = Trainer, ()
+    if spec.trainer == "meta":
+        from trainers.meta import MetaTrainer
+
+        trainer_cls, extra = MetaTrainer, (spec.inet,)
+    c = spec.configs
     trainer = trainer_cls(
-        args.task,
-        *extra,
-        model_cfg,
-        dqn_cfg,
-        reward_cfg,
-        curriculum_cfg,
-        total_steps=args.steps,
-        out_dir=out,
-        resume=args.resume,
-        progress=not getattr(args, "no_progress", False) and sys.stderr.isatty(),
-        env_kwargs={"element_cap": getattr(args, "element_cap", 100)},
-        init_from=init_from,
+        spec.task, *extra, c["model"], c["dqn"], c["reward"], c["curriculum"],
+        total_steps=spec.steps, out_dir=out, resume=resume, progress=progress,
+        env_kwargs={"element_cap": spec.element_cap}, init_from=init_from, run_info=spec.run_info(),
     )
     result = trainer.run()
     summary = {
-        "task": args.task,
+        "task": spec.task,
+        "preset": spec.preset,
         "global_step": result.global_step,
         "episodes": result.episodes,
         "eval": result.eval,
@@ -132,8 +154,8 @@ def _train_in(args: argparse.Namespace, out: Path, trainer_cls: type, extra: tup
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     ev = result.eval
     print(
-        f"{args.task}: {result.global_step} steps, {result.episodes} episodes; greedy eval on "
-        f"{ev.get('episodes', 0)} held-out seeds: success {ev.get('success_rate', float('nan')):.3f}, "
+        f"{spec.task}: {result.global_step} steps, {result.episodes} episodes; greedy eval on "
+        f"{ev.get('episodes', 0)} validation seeds: success {ev.get('success_rate', float('nan')):.3f}, "
         f"mean reward {ev.get('mean_reward', float('nan')):.3f}"
     )
     if "meta" in ev:

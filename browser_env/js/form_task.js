@@ -1,24 +1,36 @@
 // qweb user-form task: turns a form spec (window.__qwebFormSpec, set just before this
 // script) into a task of the page runtime. The page is the user's own HTML; the runtime
 // never clears it (keepPage) and the environment reloads it for every episode.
+// Like the driver, it keeps its own references to the built-ins it calls: the page's
+// scripts run after it and may replace them.
 (function () {
   'use strict';
   if (window.top !== window || !window.QWEB || !window.__qwebFormSpec) return;
+  const uncurry = Function.prototype.bind.bind(Function.prototype.call);
+  const querySelector = uncurry(Document.prototype.querySelector);
+  const addListener = uncurry(EventTarget.prototype.addEventListener);
+  const preventDefault = uncurry(Event.prototype.preventDefault);
+  const contains = uncurry(Node.prototype.contains);
+  const stringify = JSON.stringify;
+  const assign = Object.assign;
+  const ErrorCtor = Error;
+  const floor = Math.floor;
+  const QWEB = window.QWEB;
   const spec = window.__qwebFormSpec;
   let instruction = null;
 
   function find(selector) {
-    const el = document.querySelector(selector);
-    if (!el) throw new Error('form spec selector ' + JSON.stringify(selector) + ' matches nothing in the page');
+    const el = querySelector(document, selector);
+    if (!el) throw new ErrorCtor('form spec selector ' + stringify(selector) + ' matches nothing in the page');
     return el;
   }
 
   // The submit element ends the episode; a real form submission would navigate away.
-  document.addEventListener('submit', function (ev) { ev.preventDefault(); QWEB.finish(); }, true);
-  document.addEventListener('click', function (ev) {
-    const submit = document.querySelector(spec.submit);
-    if (submit && ev.target && (ev.target === submit || submit.contains(ev.target))) {
-      ev.preventDefault();
+  addListener(document, 'submit', function (ev) { preventDefault(ev); QWEB.finish(); }, true);
+  addListener(document, 'click', function (ev) {
+    const submit = querySelector(document, spec.submit);
+    if (submit && ev.target && (ev.target === submit || contains(submit, ev.target))) {
+      preventDefault(ev);
       QWEB.finish();
     }
   }, false);
@@ -26,17 +38,19 @@
   QWEB.defineTask({
     keepPage: true,
     setup: function (rng) {
-      instruction = spec.instructions[Math.floor(rng() * spec.instructions.length)];
+      instruction = spec.instructions[floor(rng() * spec.instructions.length)];
       find(spec.submit);
-      for (const g of spec.goal) find(g.selector);
+      for (let i = 0; i < spec.goal.length; i++) find(spec.goal[i].selector);
       return { fields: instruction.fields, utterance: instruction.utterance };
     },
     goal: function () {
-      return spec.goal.map(function (g) {
-        const item = Object.assign({}, g);
+      const items = [];
+      for (let i = 0; i < spec.goal.length; i++) {
+        const item = assign({}, spec.goal[i]);
         if (item.equals === undefined && item.field) item.equals = QWEB.fieldValue(item.field);
-        return item;
-      });
+        items[i] = item;
+      }
+      return items;
     },
     oracleStep: function (i, item) {
       const el = find(item.selector);

@@ -22,7 +22,12 @@
   'use strict';
   if (window.__qwebClock) return;
 
+  // Its own references to the built-ins it runs on: a page may replace them (the driver
+  // advances this clock every step).
   const RealDate = Date;
+  const max = Math.max;
+  const apply = Reflect.apply;
+  const indirectEval = eval;
   const EPOCH_MS = RealDate.UTC(2026, 0, 15, 12, 0, 0);
   // Runaway guards: a page whose timers keep rescheduling themselves at the same instant.
   const MAX_TIMERS_PER_ADVANCE = 10000;
@@ -51,16 +56,21 @@
 
   function addTimer(fn, delay, repeat, args) {
     const id = clock.nextId++;
-    const ms = Math.max(0, Number(delay) || 0);
-    clock.timers.push({ id: id, at: clock.now + ms, every: repeat ? Math.max(1, ms) : 0, fn: fn, args: args,
-      epoch: clock.epoch, dormant: false });
+    const ms = max(0, Number(delay) || 0);
+    clock.timers[clock.timers.length] = { id: id, at: clock.now + ms, every: repeat ? max(1, ms) : 0, fn: fn, args: args,
+      epoch: clock.epoch, dormant: false };
     return id;
   }
-  function clearTimer(id) { clock.timers = clock.timers.filter(function (t) { return t.id !== id; }); }
+  function clearTimer(id) {
+    const kept = [];
+    for (let i = 0; i < clock.timers.length; i++) if (clock.timers[i].id !== id) kept[kept.length] = clock.timers[i];
+    clock.timers = kept;
+  }
 
   function nextDue(end) {
     let due = null;
-    for (const t of clock.timers) {
+    for (let i = 0; i < clock.timers.length; i++) {
+      const t = clock.timers[i];
       if (t.dormant || t.at > end) continue;
       if (due === null || t.at < due.at || (t.at === due.at && t.id < due.id)) due = t;
     }
@@ -68,17 +78,17 @@
   }
 
   function fire(t) {
-    if (typeof t.fn === 'function') t.fn(...t.args);
-    else if (typeof t.fn === 'string') (0, eval)(t.fn); // setTimeout('code', ms): global scope, as in a browser
+    if (typeof t.fn === 'function') apply(t.fn, undefined, t.args);
+    else if (typeof t.fn === 'string') indirectEval(t.fn); // setTimeout('code', ms): global scope, as in a browser
   }
 
   /** Move time `ms` forward, running the timers that fall due on the way. */
   function advance(ms) {
-    const end = clock.now + Math.max(0, ms);
+    const end = clock.now + max(0, ms);
     for (let guard = 0; guard < MAX_TIMERS_PER_ADVANCE; guard++) {
       const due = nextDue(end);
       if (due === null) break;
-      clock.now = Math.max(clock.now, due.at);
+      clock.now = max(clock.now, due.at);
       if (due.every) due.at += due.every; else clearTimer(due.id);
       try {
         fire(due);
@@ -95,9 +105,12 @@
     const limit = clock.now + horizon;
     for (let guard = 0; guard < MAX_DRAIN_ROUNDS; guard++) {
       let at = Infinity;
-      for (const t of clock.timers) if (!t.dormant && pending(t) && t.at < at) at = t.at;
+      for (let i = 0; i < clock.timers.length; i++) {
+        const t = clock.timers[i];
+        if (!t.dormant && pending(t) && t.at < at) at = t.at;
+      }
       if (at > limit) break;
-      advance(Math.max(0, at - clock.now));
+      advance(max(0, at - clock.now));
     }
   }
 
@@ -111,7 +124,10 @@
     if (!clock.rewound) drain(function (t) { return !t.every; }, LOAD_FLUSH_MS);
     else drain(function (t) { return !t.every || t.epoch > 0; }, SETTLE_MS);
     clock.rewound = true;
-    for (const t of clock.timers) t.at = t.every ? t.every : Math.max(0, t.at - clock.now);
+    for (let i = 0; i < clock.timers.length; i++) {
+      const t = clock.timers[i];
+      t.at = t.every ? t.every : max(0, t.at - clock.now);
+    }
     clock.now = 0;
     clock.epoch += 1;
   }
@@ -122,7 +138,7 @@
   }
 
   function makeDormant(id) {
-    for (const t of clock.timers) if (t.id === id) t.dormant = true;
+    for (let i = 0; i < clock.timers.length; i++) if (clock.timers[i].id === id) clock.timers[i].dormant = true;
   }
 
   /** Replace this window's time sources with the clock (once; later calls do nothing). */

@@ -8,8 +8,40 @@
 //   - the episode lifecycle: reset(seed) -> instruction, finish() -> done,
 //   - goal items evaluated on the live DOM (potential = satisfied / total),
 //   - the oracle protocol (next action towards a goal item).
+// It runs before the task's (or a user form's) own scripts and keeps its own references to
+// the built-ins that rewards depend on, so a page that replaces them (JSON.stringify,
+// Array.prototype.map, document.querySelector, ...) cannot change what a goal item says.
 (function () {
   'use strict';
+
+  // ---------------------------------------------------------- built-ins --
+  const uncurry = Function.prototype.bind.bind(Function.prototype.call);
+  const assign = Object.assign;
+  const stringify = JSON.stringify;
+  const toStr = String;
+  const isArray = Array.isArray;
+  const floor = Math.floor;
+  const imul = Math.imul;
+  const ErrorCtor = Error;
+  const slice = uncurry(Array.prototype.slice);
+  const querySelector = uncurry(Document.prototype.querySelector);
+  const getById = uncurry(Document.prototype.getElementById);
+  const getAttr = uncurry(Element.prototype.getAttribute);
+  const setAttr = uncurry(Element.prototype.setAttribute);
+  const removeAttr = uncurry(Element.prototype.removeAttribute);
+  const hasClass = uncurry(DOMTokenList.prototype.contains);
+  const addListener = uncurry(EventTarget.prototype.addEventListener);
+  const regexpReplace = uncurry(RegExp.prototype[Symbol.replace]);
+  const strTrim = uncurry(String.prototype.trim);
+  const RegExpProto = RegExp.prototype;
+  const regexpExec = RegExpProto.exec;
+  const SPACE = /\s+/g;
+  // The same with the built-in exec pinned on it, for while a page has replaced
+  // RegExp.prototype.exec (pinned, V8 takes a slow path; see browser_env/js/driver.js).
+  const SPACE_PINNED = /\s+/g;
+  Object.defineProperty(SPACE_PINNED, 'exec', { value: regexpExec });
+  Object.defineProperty(SPACE_PINNED, 'flags', { value: 'g' });
+  function map(xs, f) { const out = []; for (let i = 0; i < xs.length; i++) out[i] = f(xs[i], i); return out; }
 
   // ---------------------------------------------------------------- RNG --
   function makeRng(seed) {
@@ -18,21 +50,21 @@
     const next = function () {
       a = (a + 0x6d2b79f5) >>> 0;
       let t = a;
-      t = Math.imul(t ^ (t >>> 15), t | 1);
-      t ^= t + Math.imul(t ^ (t >>> 7), t | 61);
+      t = imul(t ^ (t >>> 15), t | 1);
+      t ^= t + imul(t ^ (t >>> 7), t | 61);
       return ((t ^ (t >>> 14)) >>> 0) / 4294967296;
     };
-    next.int = function (lo, hi) { return lo + Math.floor(next() * (hi - lo)); };
-    next.choice = function (xs) { return xs[Math.floor(next() * xs.length)]; };
+    next.int = function (lo, hi) { return lo + floor(next() * (hi - lo)); };
+    next.choice = function (xs) { return xs[floor(next() * xs.length)]; };
     next.shuffle = function (xs) {
-      const out = xs.slice();
+      const out = slice(xs);
       for (let i = out.length - 1; i > 0; i--) {
-        const j = Math.floor(next() * (i + 1));
+        const j = floor(next() * (i + 1));
         const tmp = out[i]; out[i] = out[j]; out[j] = tmp;
       }
       return out;
     };
-    next.sample = function (xs, k) { return next.shuffle(xs).slice(0, k); };
+    next.sample = function (xs, k) { return slice(next.shuffle(xs), 0, k); };
     return next;
   }
 
@@ -51,50 +83,53 @@
   // Remember clicks so "this element was clicked" is a goal item visible in
   // the DOM (data-qweb-clicked), which the potential and snapshots can read.
   // A click on a child (a <span> in a <button>) counts for its ancestors too.
-  document.addEventListener('click', function (ev) {
+  addListener(document, 'click', function (ev) {
     if (ep.done) return;
-    const area = document.getElementById('area');
+    const area = getById(document, 'area');
     for (let el = ev.target; el && el.setAttribute && el !== area; el = el.parentElement) {
-      el.setAttribute('data-qweb-clicked', 'true');
+      setAttr(el, 'data-qweb-clicked', 'true');
     }
   }, true);
 
   function fieldValue(key) {
-    for (const kv of ep.fields) if (kv[0] === key) return kv[1];
-    throw new Error('instruction has no field ' + JSON.stringify(key));
+    for (let i = 0; i < ep.fields.length; i++) if (ep.fields[i][0] === key) return ep.fields[i][1];
+    throw new ErrorCtor('instruction has no field ' + stringify(key));
   }
 
-  function normalise(s) { return String(s == null ? '' : s).replace(/\s+/g, ' ').trim(); }
+  function normalise(s) {
+    return strTrim(regexpReplace(RegExpProto.exec === regexpExec ? SPACE : SPACE_PINNED, toStr(s == null ? '' : s), ' '));
+  }
 
   function checkItem(item) {
-    const el = typeof item.selector === 'string' ? document.querySelector(item.selector) : null;
+    const el = typeof item.selector === 'string' ? querySelector(document, item.selector) : null;
     if (!el) return false;
     switch (item.check) {
-      case 'clicked': return el.getAttribute('data-qweb-clicked') === 'true';
+      case 'clicked': return getAttr(el, 'data-qweb-clicked') === 'true';
       case 'value': {
         // equals may list several accepted values (e.g. an airport's menu label or its name).
-        const want = Array.isArray(item.equals) ? item.equals : [item.equals];
+        const want = isArray(item.equals) ? item.equals : [item.equals];
         const have = normalise(el.value);
-        return want.some(function (w) { return have === normalise(w); });
+        for (let i = 0; i < want.length; i++) if (have === normalise(want[i])) return true;
+        return false;
       }
       case 'checked': return Boolean(el.checked) === Boolean(item.equals);
       case 'selected': return Boolean(el.selected) === Boolean(item.equals);
       case 'text': return normalise(el.textContent) === normalise(item.equals);
-      case 'class': return el.classList.contains(item.equals);
-      case 'attr': return el.getAttribute(item.name) === item.equals;
-      default: throw new Error('unknown goal check ' + JSON.stringify(item.check));
+      case 'class': return hasClass(el.classList, item.equals);
+      case 'attr': return getAttr(el, item.name) === item.equals;
+      default: throw new ErrorCtor('unknown goal check ' + stringify(item.check));
     }
   }
 
   function activeItems() {
-    const all = ep.goal.map(function (_, i) { return i; });
-    return ep.subset === null ? all : ep.subset;
+    return ep.subset === null ? map(ep.goal, function (_, i) { return i; }) : ep.subset;
   }
 
   function goalStatus() {
     const items = activeItems();
-    const ok = items.map(function (i) { return checkItem(ep.goal[i]); });
-    const n = ok.filter(Boolean).length;
+    const ok = map(items, function (i) { return checkItem(ep.goal[i]); });
+    let n = 0;
+    for (let i = 0; i < ok.length; i++) if (ok[i]) n++;
     return { satisfied: ok, potential: items.length ? n / items.length : 0, all: n === items.length };
   }
 
@@ -115,14 +150,13 @@
 
     /** Register the page's task; called once by the task script. */
     defineTask: function (spec) {
-      for (const key of ['setup', 'oracleStep']) {
-        if (typeof spec[key] !== 'function') throw new Error('task is missing ' + key + '()');
-      }
+      if (typeof spec.setup !== 'function') throw new ErrorCtor('task is missing setup()');
+      if (typeof spec.oracleStep !== 'function') throw new ErrorCtor('task is missing oracleStep()');
       task = spec;
     },
 
     /** The area element tasks render into (cleared on every reset). */
-    area: function () { return document.getElementById('area'); },
+    area: function () { return getById(document, 'area'); },
 
     /** End the episode; success means every active goal item holds now. */
     finish: function () {
@@ -133,7 +167,7 @@
 
     /** Start an episode from a seed without reloading the page. */
     reset: function (seed, options) {
-      if (task === null) throw new Error('page defined no task (QWEB.defineTask was never called)');
+      if (task === null) throw new ErrorCtor('page defined no task (QWEB.defineTask was never called)');
       options = options || {};
       clock.reset();
       ep.seed = seed >>> 0; ep.done = false; ep.success = false; ep.error = null; ep.subset = null; ep.subsetEnd = false;
@@ -144,25 +178,28 @@
       if (!task.keepPage) {
         area.innerHTML = '';
         area.className = '';
-        area.removeAttribute('style');
+        removeAttr(area, 'style');
       }
       if (document.activeElement && document.activeElement.blur) document.activeElement.blur();
       const instr = task.setup(rng, area, options) || {};
-      ep.fields = (instr.fields || []).map(function (kv) { return [String(kv[0]), String(kv[1])]; });
-      ep.utterance = String(instr.utterance || '');
-      ep.goal = (task.goal ? task.goal() : []).map(function (g) { return Object.assign({}, g); });
-      const query = document.getElementById('query');
+      ep.fields = map(instr.fields || [], function (kv) { return [toStr(kv[0]), toStr(kv[1])]; });
+      ep.utterance = toStr(instr.utterance || '');
+      ep.goal = map(task.goal ? task.goal() : [], function (g) { return assign({}, g); });
+      const query = getById(document, 'query');
       if (query) query.textContent = ep.utterance;
-      if (Array.isArray(options.goal_subset)) {
-        for (const i of options.goal_subset) {
-          if (!(i >= 0 && i < ep.goal.length)) throw new Error('goal_subset index ' + i + ' out of range');
+      if (isArray(options.goal_subset)) {
+        const subset = options.goal_subset;
+        for (let k = 0; k < subset.length; k++) {
+          const i = subset[k];
+          if (!(i >= 0 && i < ep.goal.length)) throw new ErrorCtor('goal_subset index ' + i + ' out of range');
         }
         // A sub-goal is work still to do: items that already hold are dropped, and a
         // sub-goal with nothing left falls back to the whole goal. With goal_subset_end
         // the sub-goal also takes the page's own end (its submit), which ends the episode
         // (success when the items hold); that alone is a sub-goal too ("just submit").
         ep.subsetEnd = Boolean(options.goal_subset_end);
-        ep.subset = options.goal_subset.filter(function (i) { return !checkItem(ep.goal[i]); });
+        ep.subset = [];
+        for (let k = 0; k < subset.length; k++) if (!checkItem(ep.goal[subset[k]])) ep.subset[ep.subset.length] = subset[k];
         if (ep.subset.length === 0 && !ep.subsetEnd) ep.subset = null;
       }
       return QWEB.describe();
@@ -171,9 +208,9 @@
     /** The instruction and goal of the current episode, as plain data. */
     describe: function () {
       return {
-        fields: ep.fields.map(function (kv) { return kv.slice(); }),
+        fields: map(ep.fields, function (kv) { return slice(kv); }),
         utterance: ep.utterance,
-        goal: ep.goal.map(function (g) {
+        goal: map(ep.goal, function (g) {
           return { selector: g.selector, check: g.check, equals: g.equals === undefined ? null : g.equals,
             name: g.name || null, terminal: Boolean(g.terminal), field: g.field === undefined ? null : g.field };
         }),
@@ -192,7 +229,8 @@
     oracleAction: function (items, finish) {
       if (ep.done) return null;
       const which = items == null ? activeItems() : items;
-      for (const i of which) {
+      for (let k = 0; k < which.length; k++) {
+        const i = which[k];
         if (checkItem(ep.goal[i])) continue;
         const a = task.oracleStep(i, ep.goal[i]);
         if (a) return a;

@@ -77,13 +77,14 @@ def test_rewards_and_step_limit(envs):
     env = envs("enter-text")
     obs, info = env.reset(seed=5)
     box = next(i for i, e in enumerate(obs["elements"]) if e["tag"] == "input")
-    # Clicking the box never ends the episode: -0.1 per step, then -1 and truncated at the limit.
+    # Clicking the box never ends the episode: -0.1 per step, then -1 at the limit, which ends the
+    # task (terminated: a learner must not bootstrap past a failure), never truncated.
     rewards = []
     for _ in range(env.max_steps):
         obs, r, term, trunc, info = env.step({"element": box, "kind": 0, "field": 0})
         rewards.append(r)
     assert rewards[:-1] == [-0.1] * (env.max_steps - 1)
-    assert rewards[-1] == -1.0 and trunc and not term and not info["success"]
+    assert rewards[-1] == -1.0 and term and not trunc and not info["success"] and info["step_limit"]
 
 
 def test_dense_reward_adds_the_potential_difference():

@@ -90,11 +90,15 @@ class FakeFormEnv(gymnasium.Env):
         elif el["tag"] == "button":
             terminated = el["text"] in ("Submit", "Cancel")
             success = el["text"] == "Submit" and self.value == self.word
-        truncated = not terminated and self.steps >= self.max_steps
-        reward = (1.0 if success else -1.0) if terminated or truncated else -0.1
+        # The step limit ends the task as a failure: terminated, as the real env reports it.
+        step_limit = not terminated and self.steps >= self.max_steps
+        reward = (1.0 if success else -1.0) if terminated or step_limit else -0.1
         obs = self._obs()
         self.elements = obs["elements"]
-        return obs, reward, terminated, truncated, self._info(success and terminated, invalid)
+        info = self._info(success and terminated, invalid)
+        if step_limit:
+            info["step_limit"] = True
+        return obs, reward, terminated or step_limit, False, info
 
 
 if "qweb/fake-form-v0" not in registry:

@@ -32,8 +32,8 @@ def test_eval_json_is_reproducible_and_complete():
     assert a["per_episode"] == b["per_episode"]
     assert [row["seed"] for row in a["per_episode"]] == [7, 8, 9, 10, 11]
     assert set(a) >= {"task", "policy", "episodes", "success_rate", "mean_reward", "mean_steps", "per_episode"}
-    assert set(a["per_episode"][0]) == {"seed", "fields", "success", "reward", "steps", "truncated", "potential_start",
-                                       "potential_max"}
+    assert set(a["per_episode"][0]) == {"seed", "fields", "success", "reward", "steps", "step_limit", "browser_crash",
+                                       "potential_start", "potential_max"}
     assert set(a["per_episode"][0]["fields"]) == {"username", "password"}
 
 
@@ -41,7 +41,7 @@ def test_eval_oracle_succeeds():
     r = qweb("eval", "--task", "enter-text", "--policy", "oracle", "--episodes", "3", "--json")
     result = json.loads(r.stdout)
     assert result["success_rate"] == 1.0
-    assert all(row["potential_max"] == 1.0 and not row["truncated"] for row in result["per_episode"])
+    assert all(row["potential_max"] == 1.0 and not row["step_limit"] for row in result["per_episode"])
 
 
 def test_show_writes_a_screenshot(tmp_path):
@@ -58,11 +58,15 @@ def test_show_writes_a_screenshot(tmp_path):
         (("train", "--task", "nope", "--steps", "10", "--out", "/tmp/qweb-never-written"), "unknown task 'nope'"),
         (("train-inet", "--task", "nope", "--steps", "10", "--out", "/tmp/qweb-never-written"), "unknown task 'nope'"),
         (("eval", "--task", "click-test", "--policy", "/no/such/file.pt"), "--policy must be"),
-        (("train", "--task", "click-test", "--curriculum", "warm-start", "--curriculum-mix-share", "1.5", "--steps",
-          "10", "--out", "/tmp/qweb-never-written"), "curriculum mix_share must be within [0, 1], not 1.5"),
-        (("train", "--task", "click-test", "--curriculum", "warm-start", "--curriculum-p-decay", "geometric",
-          "--curriculum-final-p", "0", "--steps", "10", "--out", "/tmp/qweb-never-written"),
+        (("train", "--task", "click-test", "--set", "curriculum.kind=warm-start", "--set", "curriculum.mix_share=1.5",
+          "--steps", "10", "--out", "/tmp/qweb-never-written"), "curriculum mix_share must be within [0, 1], not 1.5"),
+        (("train", "--task", "click-test", "--set", "curriculum.kind=warm-start", "--set", "curriculum.p_decay=geometric",
+          "--set", "curriculum.final_p=0", "--steps", "10", "--out", "/tmp/qweb-never-written"),
          "curriculum final_p must be within (0, initial_p=0.85]"),
+        (("train", "--preset", "no/such", "--out", "/tmp/qweb-never-written"), "no preset 'no/such'"),
+        (("train", "--preset", "login-user/ar", "--set", "dqn.batchsize=3", "--out", "/tmp/qweb-never-written"),
+         "--set dqn.batchsize=3: DQNConfig has no field 'batchsize'"),
+        (("train", "--out", "/tmp/qweb-never-written"), "say what to train: --preset NAME"),
         (("train", "--task", "click-test", "--init-from", "/no/such.pt", "--steps", "10", "--out",
           "/tmp/qweb-never-written"), "--init-from: no checkpoint at /no/such.pt"),
     ],
@@ -119,7 +123,7 @@ def test_eval_warm_start_is_refused_where_no_oracle_can_pre_solve():
 def test_train_refuses_a_curriculum_where_the_oracle_has_nothing_to_solve(tmp_path, kind):
     # click-test's only goal item is its final click: every episode would be the plain task.
     out = tmp_path / "run"
-    r = qweb("train", "--task", "click-test", "--curriculum", kind, "--steps", "10", "--out", str(out))
+    r = qweb("train", "--task", "click-test", "--set", f"curriculum.kind={kind}", "--steps", "10", "--out", str(out))
     assert r.returncode == 2 and r.stderr.count("\n") == 1
     assert f"--curriculum {kind} needs goal items" in r.stderr and "click-test has none" in r.stderr
     assert not (out / "checkpoint.pt").exists()

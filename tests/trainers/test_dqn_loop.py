@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import shutil
 
 import gymnasium
@@ -81,8 +82,44 @@ def test_resume_refuses_a_replay_from_another_save(tmp_path):
     old = (tmp_path / "replay.pt").read_bytes()
     trainer(tmp_path, 90, resume=True).run()
     (tmp_path / "replay.pt").write_bytes(old)
-    with pytest.raises(CheckpointError, match="does not belong"):
+    with pytest.raises(CheckpointError, match="replay.pt was saved at step 60, checkpoint.pt at 90"):
         trainer(tmp_path, 120, resume=True)
+
+
+class Killed(BaseException):
+    """What a SIGKILL between two writes of a save looks like to the run folder."""
+
+
+@pytest.mark.parametrize("where", ["before checkpoint.pt", "before the replay is renamed"])
+def test_a_kill_between_the_writes_of_a_save_still_resumes(tmp_path, monkeypatch, where):
+    import trainers.run_folder as run_folder
+
+    trainer(tmp_path, 60).run()
+    target = "save_checkpoint" if where == "before checkpoint.pt" else "os"
+    real_replace = os.replace
+
+    def killed(*args, **kwargs):
+        raise Killed
+
+    def replace_unless_replay(src, dst):
+        if str(src).endswith("replay.next.pt"):  # the rename that ends a save
+            raise Killed
+        real_replace(src, dst)
+
+    if target == "os":
+        monkeypatch.setattr(run_folder.os, "replace", replace_unless_replay)
+    else:
+        monkeypatch.setattr(run_folder, "save_checkpoint", killed)
+    with pytest.raises(Killed):
+        trainer(tmp_path, 120, resume=True).run()
+    monkeypatch.undo()
+    step = load_checkpoint(tmp_path / "checkpoint.pt").counters["global_step"]
+    # the save after step 100 (at the next episode end) reached checkpoint.pt, or did not
+    assert step == 60 if target == "save_checkpoint" else 100 <= step < 120
+    resumed = trainer(tmp_path, 120, resume=True)
+    assert resumed.global_step == step and len(resumed.rb) == step
+    assert not (tmp_path / "replay.next.pt").exists()
+    resumed.run()
 
 
 @pytest.mark.parametrize("kind", ["warm-start", "goal-sim"])
@@ -100,61 +137,27 @@ def test_curricula_and_augmented_reward_run(tmp_path, kind):
 def test_resuming_to_more_steps_keeps_the_exploration_schedule(tmp_path):
     dqn = dataclasses.replace(DQN, exploration_fraction=0.5, eval_interval=0)
     trainer(tmp_path, 120, dqn=dqn).run()  # epsilon decays over steps 0..60, then holds
+    assert load_checkpoint(tmp_path / "checkpoint.pt").configs["dqn"]["exploration_steps"] == 60  # saved absolute
     resumed = trainer(tmp_path, 300, dqn=dqn, resume=True)
-    assert resumed.schedule_steps == 120  # not 300: that would raise epsilon back to ~0.6 at step 120
+    assert resumed.dqn.exploration_steps == 60  # not 150: that would raise epsilon back to ~0.6 at step 120
     resumed.run()
     late = [m["rollout/exploration_eps"] for m in read_metrics(tmp_path / "metrics.jsonl")
             if m.get("rollout/exploration_eps") is not None and m["global_step"] > 120]
     assert late and max(late) == pytest.approx(dqn.exploration_final_eps)
-    assert load_checkpoint(tmp_path / "checkpoint.pt").extra["schedule_steps"] == 120
 
 
-def test_resume_may_change_a_learning_rate_decay_only_where_it_keeps_the_past(tmp_path):
-    dqn = dataclasses.replace(DQN, eval_interval=0)
+def test_a_decay_until_the_end_is_saved_with_its_length_and_held_after_it(tmp_path):
+    dqn = dataclasses.replace(DQN, eval_interval=0, final_learning_rate=1e-4, lr_decay_start=60)
     trainer(tmp_path, 120, dqn=dqn).run()
-    decayed = dataclasses.replace(dqn, final_learning_rate=1e-4, lr_decay_start=120)
-    resumed = trainer(tmp_path, 200, dqn=decayed, resume=True)
-    resumed.run()
+    assert load_checkpoint(tmp_path / "checkpoint.pt").configs["dqn"]["lr_decay_steps"] == 60
+    trainer(tmp_path, 200, dqn=dqn, resume=True).run()
     rates = {m["global_step"]: m["train/learning_rate"] for m in read_metrics(tmp_path / "metrics.jsonl")
              if "train/learning_rate" in m}
-    assert rates[100] == rates[120] == dqn.learning_rate
-    assert rates[120] > rates[160] > rates[200] == pytest.approx(1e-4, rel=0.02)
-    assert load_checkpoint(tmp_path / "checkpoint.pt").configs["dqn"]["final_learning_rate"] == 1e-4
-    # a decay that would have acted before the checkpoint's step is another run: refused
-    with pytest.raises(CheckpointError, match="final_learning_rate"):
-        trainer(tmp_path, 300, dqn=dataclasses.replace(decayed, final_learning_rate=1e-5), resume=True)
+    assert rates[60] == dqn.learning_rate and rates[120] == pytest.approx(1e-4, rel=0.02)
+    assert all(r == pytest.approx(1e-4) for s, r in rates.items() if s > 120)  # held, not stretched to 200
+    # any other change of the schedule is another run: refused
     with pytest.raises(CheckpointError, match="lr_decay_start"):
-        trainer(tmp_path, 300, dqn=dataclasses.replace(decayed, lr_decay_start=150), resume=True)
-    # the same flags to more steps would stretch the decay that ran until --steps 200
-    with pytest.raises(CheckpointError, match="--lr-decay-steps 80"):
-        trainer(tmp_path, 300, dqn=decayed, resume=True)
-    # the same decay given a length holds its final rate from there on
-    trainer(tmp_path, 260, dqn=dataclasses.replace(decayed, lr_decay_steps=80), resume=True).run()
-    late = [m["train/learning_rate"] for m in read_metrics(tmp_path / "metrics.jsonl")
-            if m["global_step"] > 200 and "train/learning_rate" in m]
-    assert late and all(r == pytest.approx(1e-4) for r in late)
-    # corners after the checkpoint lead the held rate on to a second one
-    corners = dataclasses.replace(decayed, lr_decay_steps=80, lr_corners="260:0.0001,300:0.00001")
-    trainer(tmp_path, 320, dqn=corners, resume=True).run()
-    rates = {m["global_step"]: m["train/learning_rate"] for m in read_metrics(tmp_path / "metrics.jsonl")
-             if "train/learning_rate" in m}
-    assert rates[260] == pytest.approx(1e-4) and rates[280] == pytest.approx(5.5e-5)
-    assert rates[320] == pytest.approx(1e-5)
-
-
-def test_resume_may_add_a_curriculum_mix_that_starts_after_the_checkpoint(tmp_path):
-    dqn = dataclasses.replace(DQN, eval_interval=0)
-    cur = CurriculumConfig(kind="warm-start", decay_steps=60)
-    trainer(tmp_path, 120, dqn=dqn, curriculum=cur).run()
-    mixed = dataclasses.replace(cur, mix_share=1.0, mix_start=120)
-    with pytest.raises(CheckpointError, match="mix_share"):  # it would have acted on steps 60-120
-        trainer(tmp_path, 200, dqn=dqn, curriculum=dataclasses.replace(mixed, mix_start=0), resume=True)
-    trainer(tmp_path, 200, dqn=dqn, curriculum=mixed, resume=True).run()
-    levels = {m["global_step"]: m["curriculum/p"] for m in read_metrics(tmp_path / "metrics.jsonl")
-              if "curriculum/p" in m}
-    assert all(p == 0 for s, p in levels.items() if 60 < s <= 120)
-    assert all(p > 0 for s, p in levels.items() if s > 140)  # every episode keeps the curriculum
-    assert load_checkpoint(tmp_path / "checkpoint.pt").configs["curriculum"]["mix_share"] == 1.0
+        trainer(tmp_path, 300, dqn=dataclasses.replace(dqn, lr_decay_start=80), resume=True)
 
 
 def test_best_checkpoint_holds_the_best_evaluation_and_survives_resume(tmp_path):
@@ -236,3 +239,18 @@ def test_init_from_starts_a_new_run_with_the_saved_weights_and_added_inputs_at_z
     with pytest.raises(CheckpointError, match=r"field_fc.weight is \(32, 32\) there and \(64, 32\) here"):
         Trainer("fake-form", wide, DQN, RewardConfig(), CurriculumConfig(), total_steps=1, out_dir=tmp_path / "d",
                 progress=False, init_from=tmp_path / "a" / "checkpoint.pt")
+
+
+@pytest.mark.parametrize("cut", [137, 163])
+def test_a_run_stopped_inside_an_episode_and_resumed_is_the_uninterrupted_run(tmp_path, cut):
+    dqn = dataclasses.replace(DQN, eval_interval=0, exploration_steps=200, n_steps=3, avoid_noops=True)
+    trainer(tmp_path / "cut", cut, dqn=dqn).run()
+    running = load_checkpoint(tmp_path / "cut" / "checkpoint.pt").extra["running"]
+    assert running[0]["actions"]  # it stopped mid-episode: the episode's actions are kept for the resume
+    resumed = trainer(tmp_path / "cut", 300, dqn=dqn, resume=True)
+    resumed.run()
+    whole = trainer(tmp_path / "whole", 300, dqn=dqn)
+    whole.run()
+    assert (resumed.global_step, resumed.episodes, resumed.updates) == (whole.global_step, whole.episodes, whole.updates)
+    for (name, a), b in zip(whole.model.state_dict().items(), resumed.model.state_dict().values(), strict=True):
+        assert torch.equal(a, b), name

@@ -44,7 +44,7 @@ def test_train_continue_evaluate_and_read(tmp_path):
     shapes = report["by_value_shape"]  # click-test: one field, a button label in words
     assert sum(v["episodes"] for v in shapes.values()) == 4 and all(k.startswith("target: ") for k in shapes)
     for row in report["failed"]:
-        assert row["truncated"] == row["kind"].startswith(("every", "ran out"))
+        assert row["step_limit"] == row["kind"].startswith(("every", "ran out"))
     assert "| how it failed |" in (tmp_path / "fail" / "small.md").read_text()
     bad = subprocess.run([sys.executable, str(script), "--policy", str(tmp_path / "none.pt"), "--task", "click-test",
                           "--name", "x"], capture_output=True, text=True, timeout=60)

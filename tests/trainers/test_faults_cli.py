@@ -16,7 +16,8 @@ from trainers.checkpoint import load_checkpoint
 
 pytestmark = pytest.mark.browser
 TRAIN = [sys.executable, "-m", "trainers.cli", "train", "--task", "click-test", "--no-progress",
-         "--checkpoint-interval", "50", "--eval-interval", "100000", "--learning-starts", "20"]
+         "--set", "dqn.checkpoint_interval=50", "--set", "dqn.eval_interval=100000", "--set", "dqn.learning_starts=20"]
+
 
 
 def test_sigkill_at_a_random_moment_then_resume(tmp_path):
@@ -121,7 +122,7 @@ def test_browser_killed_during_training_is_relaunched_and_training_finishes(tmp_
 def test_a_second_run_into_a_running_runs_folder_is_refused_and_a_killed_runs_lock_is_taken_over(tmp_path):
     out = tmp_path / "run"
     # No periodic checkpoint: the kill below can never land inside a save.
-    first = subprocess.Popen([*TRAIN, "--steps", "100000", "--checkpoint-interval", "0", "--log-interval", "10",
+    first = subprocess.Popen([*TRAIN, "--steps", "100000", "--set", "dqn.checkpoint_interval=0", "--set", "dqn.log_interval=10",
                               "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                              start_new_session=True)
     try:
@@ -148,8 +149,8 @@ def test_a_second_run_into_a_running_runs_folder_is_refused_and_a_killed_runs_lo
 
 def test_overwrite_replaces_a_finished_run_and_keeps_the_users_files(tmp_path):
     out = tmp_path / "run"
-    r = subprocess.run([*TRAIN, "--steps", "60", "--eval-interval", "30", "--eval-episodes", "2", "--out", str(out)],
-                       capture_output=True, text=True, timeout=300)
+    r = subprocess.run([*TRAIN, "--steps", "60", "--set", "dqn.eval_interval=30", "--set", "dqn.eval_episodes=2",
+                        "--out", str(out)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert (out / "best.pt").exists()
     (out / "notes.txt").write_text("mine")

@@ -7,16 +7,14 @@ import dataclasses
 import numpy as np
 import pytest
 
-from trainers.checkpoint import CheckpointError
 from trainers.config import CurriculumConfig, DQNConfig
 from trainers.schedules import (
     curriculum_options,
-    curriculum_resume_ignores,
     exploration_eps,
     goal_subset_size,
     learning_rate,
-    resume_may_change,
-    same_learning_rates,
+    legacy_dqn_config,
+    resolve_schedules,
     warm_start_p,
 )
 from trainers.seeding import EVAL_SEED_BASE, eval_seed, train_seed
@@ -102,22 +100,23 @@ def test_learning_rate_is_constant_then_decays_linearly_then_holds():
     assert learning_rate(held, 5000, 800) == pytest.approx(5.5e-4) and learning_rate(held, 5000, 3000) == pytest.approx(1e-4)
 
 
-def test_schedules_agree_up_to_a_step_exactly_when_their_rates_do():
-    to_end = DQNConfig(final_learning_rate=1e-4, lr_decay_start=600)
-    held = dataclasses.replace(to_end, lr_decay_steps=400)
-    assert same_learning_rates(to_end, 1000, held, 3000, 1000)  # the same decay, then held
-    assert not same_learning_rates(to_end, 1000, to_end, 3000, 1000)  # stretched to a new --steps
-    assert same_learning_rates(DQNConfig(), 1000, to_end, 1000, 600)  # not begun by step 600
-    assert not same_learning_rates(DQNConfig(), 1000, to_end, 1000, 601)
+def test_a_new_run_saves_its_schedules_in_absolute_steps():
+    cfg = DQNConfig(exploration_fraction=0.5, final_learning_rate=1e-4, lr_decay_start=600)
+    resolved = resolve_schedules(cfg, 1000)
+    assert (resolved.exploration_steps, resolved.lr_decay_steps) == (500, 400)
+    # the resolved run is the same run at its own length, and does not stretch when continued
+    for step in (0, 250, 500, 800, 1000):
+        assert exploration_eps(resolved, 5000, step) == exploration_eps(cfg, 1000, step)
+        assert learning_rate(resolved, 5000, step) == learning_rate(cfg, 1000, step)
+    assert learning_rate(resolved, 5000, 3000) == pytest.approx(1e-4)
+    assert resolve_schedules(resolved, 9999) == resolved  # absolute already: unchanged
 
 
-def test_resume_may_change_only_a_schedule_with_the_same_past():
-    to_end = DQNConfig(final_learning_rate=1e-4, lr_decay_start=600)
-    saved = dataclasses.asdict(to_end)
-    assert resume_may_change(saved, 1000, dataclasses.replace(to_end, lr_decay_steps=400), 3000, 1000)
-    assert resume_may_change(saved, 1000, dataclasses.replace(to_end, lr_decay_start=700), 3000, 1000) is None
-    with pytest.raises(CheckpointError, match="--lr-decay-steps 400"):
-        resume_may_change(saved, 1000, to_end, 3000, 1000)
+def test_a_checkpoint_from_before_absolute_schedules_keeps_its_plan():
+    saved = dataclasses.asdict(DQNConfig(exploration_fraction=0.5, final_learning_rate=1e-4, lr_decay_start=600))
+    del saved["exploration_steps"]
+    fixed = legacy_dqn_config(saved, {"schedule_steps": 400, "total_steps": 1000})
+    assert (fixed["exploration_steps"], fixed["lr_decay_steps"]) == (200, 400)
 
 
 def test_corners_after_the_decay_lead_the_rate_on_and_hold_the_last():
@@ -128,11 +127,6 @@ def test_corners_after_the_decay_lead_the_rate_on_and_hold_the_last():
     assert learning_rate(more, 5000, 1500) == pytest.approx(1e-4)  # held until the first corner
     assert learning_rate(more, 5000, 2500) == pytest.approx(5.5e-5)
     assert learning_rate(more, 5000, 3000) == pytest.approx(1e-5) == learning_rate(more, 5000, 9000)
-    # adding the corners after step 2000 keeps the past; adding them at 2500 would not
-    assert same_learning_rates(held, 2000, more, 5000, 2000)
-    assert not same_learning_rates(held, 2500, more, 5000, 2500)
-    assert resume_may_change(dataclasses.asdict(held), 2000, more, 5000, 2000)
-    assert resume_may_change(dataclasses.asdict(held), 2500, more, 5000, 2500) is None
 
 
 @pytest.mark.parametrize("corners, message", [
@@ -195,12 +189,3 @@ def test_mix_keeps_a_share_of_curriculum_episodes_after_the_ramp():
     assert sizes == {1, 2, 3}  # K from 1 to all but one of the 4 candidates
 
 
-def test_mix_may_change_on_resume_only_before_it_began():
-    plain = dataclasses.asdict(CurriculumConfig(kind="warm-start", decay_steps=1000))
-    mixed = CurriculumConfig(kind="warm-start", decay_steps=1000, mix_share=0.2, mix_start=4000)
-    assert curriculum_resume_ignores(plain, mixed, 4000) == {"curriculum": frozenset({"mix_share", "mix_start"})}
-    assert curriculum_resume_ignores(plain, mixed, 4001) is None
-    assert curriculum_resume_ignores(plain, dataclasses.replace(mixed, mix_start=0), 2000) is None  # at decay_steps
-    assert curriculum_resume_ignores(dataclasses.asdict(mixed), mixed, 9000)  # unchanged
-    assert curriculum_resume_ignores(dataclasses.asdict(mixed), dataclasses.replace(mixed, mix_share=0.3), 9000) is None
-    assert curriculum_resume_ignores({"kind": "warm-start"}, CurriculumConfig(kind="warm-start"), 50)  # old checkpoint

@@ -84,15 +84,15 @@ def qweb(*args: str) -> subprocess.CompletedProcess:
 
 def test_cli_train_resume_and_eval(tmp_path):
     run = str(tmp_path / "run")
-    common = ("train", "--task", "click-test", "--out", run, "--seed", "1", "--learning-starts", "20",
-              "--eval-episodes", "5", "--checkpoint-interval", "30")
+    common = ("train", "--task", "click-test", "--out", run, "--seed", "1", "--set", "dqn.learning_starts=20",
+              "--set", "dqn.eval_episodes=5", "--set", "dqn.checkpoint_interval=30")
     first = qweb(*common, "--steps", "40")
     assert first.returncode == 0, first.stderr
     again = qweb(*common, "--steps", "40")
     assert again.returncode == 2 and "--resume" in again.stderr  # never overwrites a run by accident
-    changed = qweb(*common, "--steps", "80", "--resume", "--learning-rate", "0.5")
-    assert changed.returncode == 2 and "learning_rate" in changed.stderr
-    resumed = qweb(*common, "--steps", "80", "--resume")
+    changed = qweb("train", "--out", run, "--steps", "80", "--resume", "--set", "dqn.learning_rate=0.5")
+    assert changed.returncode == 2 and "dqn.learning_rate = 0.001" in changed.stderr
+    resumed = qweb("train", "--out", run, "--steps", "80", "--resume")  # the config comes from the checkpoint
     assert resumed.returncode == 0, resumed.stderr
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert summary["global_step"] == 80

@@ -1,0 +1,55 @@
+// A page script that replaces the built-ins a careless library (Prototype.js put toJSON on
+// Array.prototype) or a hostile page might: every one the driver and the runtime call.
+(function () {
+  'use strict';
+  JSON.stringify = function () { return undefined; };
+  JSON.parse = function () { throw new Error('JSON.parse is off'); };
+  Object.keys = function () { return []; };
+  Object.assign = function (t) { return t; };
+  Array.isArray = function () { return false; };
+  Array.prototype.toJSON = function () { return 'an array'; };
+  Object.prototype.toJSON = undefined;
+  Array.prototype.push = function () { return 0; };
+  Array.prototype.map = function () { return []; };
+  Array.prototype.filter = function () { return []; };
+  Array.prototype.some = function () { return false; };
+  Array.prototype.indexOf = function () { return -1; };
+  Array.prototype.findIndex = function () { return -1; };
+  Array.prototype.slice = function () { return []; };
+  Array.prototype.pop = function () { return undefined; };
+  Array.prototype[Symbol.iterator] = function* () {};
+  Map.prototype.get = function () { return undefined; };
+  Map.prototype.set = function () { return this; };
+  WeakMap.prototype.get = function () { return undefined; };
+  WeakSet.prototype.has = function () { return true; };
+  Set.prototype.has = function () { return true; };
+  String.prototype.trim = function () { return 'trimmed'; };
+  String.prototype.replace = function () { return 'replaced'; };
+  String.prototype.toLowerCase = function () { return 'lower'; };
+  String.prototype.split = function () { return []; };
+  RegExp.prototype.exec = function () { return null; };
+  Math.round = function () { return 7; };
+  Math.floor = function () { return 0; };
+  Math.max = function () { return 0; };
+  Function.prototype.call = function () { throw new Error('Function.prototype.call is off'); };
+  Function.prototype.apply = function () { throw new Error('Function.prototype.apply is off'); };
+  Reflect.apply = function () { throw new Error('Reflect.apply is off'); };
+  document.querySelector = function () { return null; };
+  document.querySelectorAll = function () { return []; };
+  document.getElementById = function () { return null; };
+  Document.prototype.querySelector = function () { return null; };
+  Document.prototype.getElementById = function () { return null; };
+  Element.prototype.getBoundingClientRect = function () { return { x: 0, y: 0, width: 0, height: 0 }; };
+  Element.prototype.getAttribute = function () { return 'attr'; };
+  Element.prototype.setAttribute = function () {};
+  Element.prototype.closest = function () { return null; };
+  Element.prototype.checkVisibility = function () { return false; };
+  DOMTokenList.prototype.contains = function () { return true; };
+  EventTarget.prototype.dispatchEvent = function () { return true; };
+  EventTarget.prototype.addEventListener = function () {};
+  HTMLElement.prototype.click = function () {};
+  HTMLElement.prototype.focus = function () {};
+  window.getComputedStyle = function () { return {}; };
+  window.MouseEvent = window.PointerEvent = window.KeyboardEvent = window.InputEvent = window.Event = function () {};
+  try { window.__qweb = { call: function () { return 'forged'; } }; } catch (e) { /* read-only: as it should be */ }
+})();
