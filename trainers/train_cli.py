@@ -14,10 +14,8 @@ import os
 import sys
 from pathlib import Path
 
-from agent import QWebConfig
 from trainers.checkpoint import load_checkpoint
 from trainers.cli_types import element_cap, env_steps, episode_seed, int_in, run_seed
-from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
 from trainers.evaluate import GreedyPolicy, make_checkpoint_policy
 from trainers.out_folder import OVERWRITE_HELP, check_writable, claim_out_folder
 from trainers.train_spec import TrainSpec, fresh_spec, resumed_spec
@@ -25,7 +23,6 @@ from trainers.train_spec import TrainSpec, fresh_spec, resumed_spec
 __all__ = [
     "add_record_arguments",
     "add_train_arguments",
-    "build_configs",
     "check_writable",
     "make_checkpoint_policy",
     "run_record",
@@ -64,12 +61,6 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
          help="dqn (default), or meta: MetaQWeb on tasks made by RRND and a frozen --inet")
     _add(parser, "--inet", default=None, metavar="CKPT", help="--trainer meta: the INET checkpoint (qweb train-inet)")
     _add(parser, "--no-progress", action="store_true", help="hide the progress bar")
-
-
-def build_configs(args: argparse.Namespace) -> tuple[QWebConfig, DQNConfig, RewardConfig, CurriculumConfig]:
-    """The four configs of a new run from parsed ``qweb train`` arguments (``train_spec.fresh_spec``)."""
-    c = _fresh(args).configs
-    return c["model"], c["dqn"], c["reward"], c["curriculum"]
 
 
 def _fresh(args: argparse.Namespace) -> TrainSpec:
@@ -114,8 +105,9 @@ def _init_checkpoint(spec: TrainSpec, out: Path, progress: bool) -> str | None:
     stage_out = out / "init" / name.replace("/", "__")
     stage_ckpt = stage_out / "checkpoint.pt"
     if stage_ckpt.exists():
-        stage = resumed_spec(load_checkpoint(stage_ckpt))
-        done = load_checkpoint(stage_ckpt).counters["global_step"] >= stage.steps
+        ckpt = load_checkpoint(stage_ckpt)
+        done = ckpt.counters["global_step"] >= int((ckpt.extra.get("run") or {}).get("steps", 0))
+        stage = None if done else resumed_spec(ckpt)  # a finished stage is only read, never resumed
     else:
         stage, done = fresh_spec(preset=name, seed=spec.configs["dqn"].seed), False
     if not done:
