@@ -11,8 +11,8 @@ import json
 from pathlib import Path
 
 import browser_env
-from trainers.bench import machine
-from trainers.rollout import OraclePolicy, RandomPolicy, run_episodes
+from trainers.evaluation.bench import machine
+from trainers.evaluation.rollout import OraclePolicy, RandomPolicy, run_episodes
 
 
 def main() -> None:

@@ -22,8 +22,8 @@ import json
 from pathlib import Path
 
 from browser_env import env_id
-from trainers.bench import machine
-from trainers.experiment import best_checkpoint, evaluate_greedy, read_run, train_run
+from trainers.evaluation.bench import machine
+from trainers.evaluation.experiment import best_checkpoint, evaluate_greedy, read_run, train_run
 
 TASK = "book-flight-form"
 EVAL_SEED = 10_000_000
@@ -95,7 +95,7 @@ def write_table(rows: list[dict], out: Path) -> None:
         lines.append(f"| {r['name']} | {flags} | {r['steps']} | {r['episodes']} | {r['train_seconds']} | "
                      f"{100 * r['success']:.1f} | {loops} | {best_text} | {r['paper']} | {reach_text} | {split} |")
     lines += ["", "best.pt is the policy of the run's best periodic evaluation (20 episodes on a seed block of its "
-              "own, trainers/dqn.py), tested here on the same 200 held-out seeds as the final checkpoint.",
+              "own, trainers/dqn/trainer.py), tested here on the same 200 held-out seeds as the final checkpoint.",
               "", "Time shares are of the run's timed wall-clock (browser steps and resets, observation encoding, "
               "action selection, network updates; checkpoints and evaluations make up the rest)."]
     (out / "bookflight.md").write_text("\n".join(lines) + "\n")

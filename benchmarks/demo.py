@@ -16,8 +16,8 @@ import sys
 import time
 from pathlib import Path
 
-from trainers.bench import machine
-from trainers.experiment import read_run
+from trainers.evaluation.bench import machine
+from trainers.evaluation.experiment import read_run
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -25,7 +25,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs", default="runs/demo-bench")
     ap.add_argument("--out", default="results")
     args = ap.parse_args(argv)
-    from trainers.cli import main as qweb
+    from trainers.cli.main import main as qweb
 
     runs = Path(args.runs)
     if runs.exists():

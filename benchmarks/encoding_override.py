@@ -16,7 +16,7 @@ import dataclasses
 import json
 from pathlib import Path
 
-from trainers.bench import machine
+from trainers.evaluation.bench import machine
 
 EVAL_SEED = 10_000_000
 
@@ -45,9 +45,9 @@ def main() -> None:
     ap.add_argument("--out", default="results")
     args = ap.parse_args()
     from browser_env import make_env
-    from trainers.checkpoint import load_policy
-    from trainers.evaluate import GreedyPolicy
-    from trainers.rollout import run_episodes
+    from trainers.evaluation.policy import GreedyPolicy
+    from trainers.evaluation.rollout import run_episodes
+    from trainers.run.checkpoint import load_policy
 
     loaded = load_policy(args.policy)
     names = {f.name for f in dataclasses.fields(loaded.config)}

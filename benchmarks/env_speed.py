@@ -11,7 +11,7 @@ import json
 from pathlib import Path
 
 import browser_env
-from trainers.bench import bench_env, bench_vector, machine
+from trainers.evaluation.bench import bench_env, bench_vector, machine
 
 # Measured here on 2026-12-14 with the official MiniWoB++ gymnasium env (Selenium):
 # about 14 steps/s on click-test-2 and login-user (the reference figure).

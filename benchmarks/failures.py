@@ -3,7 +3,7 @@
 Usage: python benchmarks/failures.py --policy CKPT --task T --name NAME [--episodes 200]
        [--seed 10000000] [--inet INET_CKPT] [--avoid-loops] [--out results/failures]
 
-Runs ``qweb eval``'s greedy episodes (``trainers.experiment.evaluate_greedy``) and sorts every
+Runs ``qweb eval``'s greedy episodes (``trainers.evaluation.experiment.evaluate_greedy``) and sorts every
 failure into one of three kinds, from the episode's own counters:
 
 - "every goal item held, never submitted": the step limit ended it after all of the goal
@@ -29,8 +29,8 @@ from pathlib import Path
 from typing import Any
 
 from browser_env import env_id
-from trainers.bench import machine
-from trainers.experiment import evaluate_greedy
+from trainers.evaluation.bench import machine
+from trainers.evaluation.experiment import evaluate_greedy
 
 TEST_SEED = 10_000_000  # the benchmarks' held-out test block (benchmarks/bookflight.py, metaqweb.py)
 KINDS = ("every goal item held, never submitted", "ran out of steps, goal items missing", "ended early, goal not held")
@@ -112,7 +112,7 @@ def main() -> None:
     kwargs: dict[str, Any] = {}
     target = env_id(args.task)
     if args.inet:
-        from trainers.meta import meta_task
+        from trainers.meta.trainer import meta_task
 
         target, kwargs = env_id(meta_task(args.task)), {"inet": args.inet}
     t0 = time.perf_counter()

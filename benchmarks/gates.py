@@ -17,11 +17,11 @@ from pathlib import Path
 
 import torch
 
-from trainers.checkpoint import load_policy
+from trainers.run.checkpoint import load_policy
 
 
 def gates(path: str) -> dict:
-    """The gate row of one checkpoint (``trainers.checkpoint.CheckpointError`` if unusable)."""
+    """The gate row of one checkpoint (``trainers.run.checkpoint.CheckpointError`` if unusable)."""
     loaded = load_policy(path)
     model, config = loaded.model, loaded.config
     if not config.shallow:

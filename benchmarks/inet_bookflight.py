@@ -19,12 +19,12 @@ import torch
 
 from agent import Vocabulary
 from agent.inet import INET, INETConfig
-from trainers.bench import machine
-from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
-from trainers.inet_cli import evaluate_inet_checkpoint
-from trainers.inet_trainer import INETTrainer, Instructor, evaluate_instructions
-from trainers.instruction_env import InstructionSample, collect_pool
-from trainers.seeding import eval_seed
+from trainers.meta.inet_trainer import evaluate_inet_checkpoint
+from trainers.evaluation.bench import machine
+from trainers.meta.inet_trainer import INETTrainer, Instructor, evaluate_instructions
+from trainers.meta.instruction_env import InstructionSample, collect_pool
+from trainers.run.config import CurriculumConfig, DQNConfig, RewardConfig
+from trainers.run.seeding import eval_seed
 
 TASK = "book-flight-form"
 
@@ -72,7 +72,7 @@ def main() -> None:
     }
     if args.meta_steps > 0:
         from agent import QWebConfig
-        from trainers.meta import MetaTrainer
+        from trainers.meta.trainer import MetaTrainer
 
         t1 = time.perf_counter()
         meta = MetaTrainer(TASK, ckpt, QWebConfig(shallow=True),

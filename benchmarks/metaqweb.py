@@ -20,8 +20,8 @@ import json
 from pathlib import Path
 
 from browser_env import env_id
-from trainers.bench import machine
-from trainers.experiment import best_checkpoint, evaluate_greedy, read_run, train_run
+from trainers.evaluation.bench import machine
+from trainers.evaluation.experiment import best_checkpoint, evaluate_greedy, read_run, train_run
 
 TASK = "book-flight-form"
 EVAL_SEED = 10_000_000
@@ -44,9 +44,9 @@ def main() -> None:
     extra = [x for x in args.extra.split(",") if x]
     train_run(["--trainer", "meta", "--inet", args.inet, "--task", TASK, "--steps", str(args.steps), "--seed", "0",
                "--no-progress", *FLAGS, *extra], run)
-    import trainers.meta  # noqa: F401 - registers qweb/meta.<task>-v0
-    from trainers.inet_trainer import load_inet
-    from trainers.meta import meta_task
+    import trainers.meta.trainer  # noqa: F401 - registers qweb/meta.<task>-v0
+    from trainers.meta.inet_trainer import load_inet
+    from trainers.meta.trainer import meta_task
 
     ckpt = run / "checkpoint.pt"
     inet = load_inet(args.inet).instructor

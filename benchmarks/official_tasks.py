@@ -21,8 +21,8 @@ from pathlib import Path
 
 import browser_env
 from browser_env.official import official_tasks
-from trainers.bench import machine
-from trainers.rollout import RandomPolicy
+from trainers.evaluation.bench import machine
+from trainers.evaluation.rollout import RandomPolicy
 
 
 class _Warnings(logging.Handler):

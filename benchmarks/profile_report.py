@@ -9,7 +9,7 @@ from __future__ import annotations
 import statistics
 from pathlib import Path
 
-from trainers.bench import machine
+from trainers.evaluation.bench import machine
 
 TRADEOFF_EVAL_INTERVAL = 200
 REACH = 0.95

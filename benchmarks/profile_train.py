@@ -40,9 +40,9 @@ import torch
 from profile_report import REACH, TIMERS, TRADEOFF_EVAL_INTERVAL, write_report
 
 from browser_env import env_id
-from trainers.bench import machine
-from trainers.cli import main as qweb
-from trainers.experiment import evaluate_greedy, read_run
+from trainers.cli.main import main as qweb
+from trainers.evaluation.bench import machine
+from trainers.evaluation.experiment import evaluate_greedy, read_run
 
 EVAL_SEED = 10_000_000
 PROFILE_ROWS = [
@@ -79,9 +79,9 @@ def bench_trainer(run: Path, into: Path, **model_changes: Any) -> Any:
     Config fields this code does not know (a run written by newer code) are left out.
     """
     from agent import EncodedObs, QWebConfig
-    from trainers.checkpoint import load_checkpoint
-    from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
-    from trainers.dqn import Trainer
+    from trainers.dqn.trainer import Trainer
+    from trainers.run.checkpoint import load_checkpoint
+    from trainers.run.config import CurriculumConfig, DQNConfig, RewardConfig
 
     ckpt = load_checkpoint(run / "checkpoint.pt")
     configs = []
@@ -100,7 +100,7 @@ def bench_trainer(run: Path, into: Path, **model_changes: Any) -> Any:
 
 def time_updates(trainer: Any, n: int) -> dict[str, float]:
     """Wall and CPU milliseconds per ``td_update`` (median of rounds of 10, after 5 warm-up updates)."""
-    from trainers.dqn import td_update
+    from trainers.dqn.trainer import td_update
 
     def update() -> None:
         td_update(trainer.model, trainer.target, trainer.optimizer, trainer.rb, trainer.dqn)
@@ -167,7 +167,7 @@ def run_profile(item: str, runs: Path) -> dict:
     out = runs / row_name(task, int(steps), flags)
     wall = train(task, int(steps), flags, out)
     summary = json.loads((out / "summary.json").read_text())
-    from trainers.checkpoint import load_checkpoint
+    from trainers.run.checkpoint import load_checkpoint
 
     ckpt = load_checkpoint(out / "checkpoint.pt")
     updates = int(ckpt.counters.get("updates", 0))
@@ -195,7 +195,7 @@ def run_tradeoff(task: str, steps: int, config: str, seed: int, runs: Path, extr
     flags = ["--train-freq", str(freq), "--batch-size", str(batch), "--eval-interval", str(TRADEOFF_EVAL_INTERVAL), *extra]
     out = runs / "-".join(["tradeoff", task, str(steps), config, *(f.lstrip("-") for f in extra), f"s{seed}"])
     wall = train(task, steps, flags, out, seed)
-    from trainers.checkpoint import load_checkpoint
+    from trainers.run.checkpoint import load_checkpoint
 
     ev = evaluate_greedy(env_id(task), out / "checkpoint.pt", 100, EVAL_SEED)
     log = read_run(out)
@@ -226,7 +226,7 @@ def serve_updates(run: Path) -> None:
     """``compare``'s timing process: each line N on stdin is answered by one JSON line timing N updates."""
     import sys
 
-    from trainers.dqn import td_update
+    from trainers.dqn.trainer import td_update
 
     with tempfile.TemporaryDirectory() as tmp:
         trainer = bench_trainer(run, Path(tmp) / "run")

@@ -6,8 +6,9 @@ Usage: python benchmarks/run.py PRESET --seeds 0 1 2 [--episodes 100] [--runs ru
 For each training seed S the preset trains ``RUNS/PRESET/seed-S`` (``qweb train --preset PRESET --seed S``,
 resumed when the folder already holds a checkpoint, so an interrupted row continues). The policy
 tested is ``best.pt``, the best periodic evaluation's, which was chosen on the validation block; the
-test block (``trainers.seeding.test_seed``) is read once per seed, at the end, and nothing before
-reads it. The row's JSON (``OUT/<preset>.json``) keeps every seed's figure and every test episode
+test block (``trainers.run.seeding.test_seed``) is read once per seed, at the end, and nothing before
+reads it (kept in ``RUN/test.json`` under the policy's digest, so rerunning a row does not read it
+again). The row's JSON (``OUT/<preset>.json``) keeps every seed's figure and every test episode
 (seed, success, steps, reward), so any rate can be recounted; ``OUT/README.md`` is rebuilt from all
 the JSON files: mean and min-max over seeds, and the interquartile mean with a 95% bootstrap
 interval (Agarwal et al. 2021) where 5 or more seeds exist.
@@ -16,6 +17,7 @@ interval (Agarwal et al. 2021) where 5 or more seeds exist.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import sys
 from pathlib import Path
@@ -23,20 +25,20 @@ from pathlib import Path
 import numpy as np
 
 from browser_env import env_id
-from trainers.bench import machine
-from trainers.experiment import evaluate_greedy, read_run
+from trainers.evaluation.bench import machine
+from trainers.evaluation.experiment import evaluate_greedy, read_run
 from trainers.presets import load_preset
-from trainers.seeding import test_seed
+from trainers.run.seeding import test_seed
 
 IQM_MIN_SEEDS = 5
 
 
 def train_seed_run(preset: str, seed: int, out: Path, sets: list[str]) -> None:
     """``qweb train --preset PRESET --seed S --out OUT`` (``--resume`` when OUT holds a checkpoint)."""
-    from trainers.cli import main as qweb
+    from trainers.cli.main import main as qweb
 
     if (out / "checkpoint.pt").exists():
-        from trainers.checkpoint import load_checkpoint
+        from trainers.run.checkpoint import load_checkpoint
 
         ckpt = load_checkpoint(out / "checkpoint.pt")
         if ckpt.counters["global_step"] >= int((ckpt.extra.get("run") or {}).get("steps", 0)):
@@ -48,6 +50,24 @@ def train_seed_run(preset: str, seed: int, out: Path, sets: list[str]) -> None:
             argv += ["--set", s]
     if qweb(argv) != 0:
         raise SystemExit(f"run.py: qweb {' '.join(argv)} failed")
+
+
+def read_test_once(run: Path, policy: Path, evaluate, episodes: int) -> dict:
+    """The test block's result for this policy, evaluated the first time and kept in ``RUN/test.json``.
+
+    The file names the policy by its SHA-256, so a rerun of the row reads the kept episodes instead of
+    evaluating the test block again, and a retrained policy is evaluated afresh.
+    """
+    digest = hashlib.sha256(policy.read_bytes()).hexdigest()
+    kept = run / "test.json"
+    if kept.exists():
+        row = json.loads(kept.read_text())
+        if row.get("policy_sha256") == digest and row.get("episodes") == episodes:
+            return row["result"]
+    result = evaluate()
+    kept.write_text(json.dumps({"policy": policy.name, "policy_sha256": digest, "episodes": episodes,
+                                "test_seed_start": test_seed(0), "result": result}))
+    return result
 
 
 def iqm(values: list[float]) -> float:
@@ -112,7 +132,8 @@ def main(argv: list[str] | None = None) -> int:
         run = Path(args.runs) / args.preset / f"seed-{seed}"
         train_seed_run(args.preset, seed, run, args.sets)
         policy = run / "best.pt" if (run / "best.pt").exists() else run / "checkpoint.pt"
-        ev = evaluate_greedy(env_id(preset.task), policy, args.episodes, test_seed(0), per_episode=True)
+        ev = read_test_once(run, policy, lambda p=policy: evaluate_greedy(
+            env_id(preset.task), p, args.episodes, test_seed(0), per_episode=True), args.episodes)
         log = read_run(run)
         per_seed.append({
             "seed": seed, "policy": policy.name, "test_success": ev["success_rate"], "test_mean_reward": ev["mean_reward"],

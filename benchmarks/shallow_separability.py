@@ -22,7 +22,7 @@ import torch
 
 from agent import QWeb, QWebConfig, Vocabulary, collate, encode_observation
 from browser_env import get_task, make_env
-from trainers.bench import machine
+from trainers.evaluation.bench import machine
 
 
 def collect(task: str, seeds: int, detour: float = 0.15) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import browser_env
 from browser_env.session import browser_processes
-from trainers.bench import machine
-from trainers.rollout import RandomPolicy
+from trainers.evaluation.bench import machine
+from trainers.evaluation.rollout import RandomPolicy
 
 
 def rss_kib(pid: int | str) -> int:

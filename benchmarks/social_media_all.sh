@@ -5,7 +5,7 @@
 #
 # The committed row was trained in copies of one run folder, stopped and continued at every
 # stage (results/social_media_all/README.md). A stop and a resume continue the run as the
-# uninterrupted run does (trainers/dqn.py), so what matters is each stage's flags and where the
+# uninterrupted run does (trainers/dqn/trainer.py), so what matters is each stage's flags and where the
 # first piece of a run ends: that fixes its exploration schedule (epsilon decays over
 # --exploration-fraction of the first piece's --steps, and a resume keeps it). The stages here
 # stop only where the flags or that first piece change; each writes its own results folder.

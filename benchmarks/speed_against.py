@@ -21,7 +21,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from trainers.bench import machine
+from trainers.evaluation.bench import machine
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def bench(tree: Path, task: str, seconds: float) -> float:
     """Steps per second of ``qweb bench`` run from ``tree``."""
     env = dict(os.environ, PYTHONPATH=str(tree))
-    r = subprocess.run([sys.executable, "-m", "trainers.cli", "bench", "--task", task, "--seconds", str(seconds),
+    r = subprocess.run([sys.executable, "-m", "trainers.cli.main", "bench", "--task", task, "--seconds", str(seconds),
                         "--json"], cwd=tree, env=env, capture_output=True, text=True, timeout=600)
     if r.returncode != 0:
         raise SystemExit(f"bench in {tree} failed: {r.stderr.strip()}")

@@ -15,8 +15,8 @@ import json
 from pathlib import Path
 
 from browser_env import env_id
-from trainers.bench import machine
-from trainers.experiment import best_checkpoint, evaluate_greedy, read_run, train_run
+from trainers.evaluation.bench import machine
+from trainers.evaluation.experiment import best_checkpoint, evaluate_greedy, read_run, train_run
 
 PAPER_QWEB = {
     "click-button": 100, "click-collapsible": 100, "click-dialog": 100, "click-link": 100, "click-tab": 100,
@@ -63,7 +63,7 @@ def write_table(rows: list[dict], out: Path) -> None:
     lines += ["", "With --avoid-loops: the same checkpoint and seeds, the greedy policy never repeating an action in a "
               "page state it has acted in (`qweb eval --avoid-loops`); blank for rows made before the column existed.",
               "", "best.pt: the policy of the run's best periodic evaluation (20 episodes on a seed block of its own, "
-              "trainers/dqn.py), tested on the same 100 held-out seeds; blank for runs made before best.pt existed."]
+              "trainers/dqn/trainer.py), tested on the same 100 held-out seeds; blank for runs made before best.pt existed."]
     (out / "qweb_tasks.md").write_text("\n".join(lines) + "\n")
 
 

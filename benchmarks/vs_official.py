@@ -12,7 +12,7 @@ import argparse
 import json
 from pathlib import Path
 
-from trainers.bench import bench_vs_official, machine
+from trainers.evaluation.bench import bench_vs_official, machine
 
 TASKS = ["click-test-2", "login-user", "enter-text", "click-dialog"]
 

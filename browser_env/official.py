@@ -22,7 +22,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from browser_env.tasks import CLOCK_JS, TaskSpec, UnknownTaskError
+from browser_env.task_spec import CLOCK_JS, TaskSpec, UnknownTaskError
 
 logger = logging.getLogger(__name__)
 

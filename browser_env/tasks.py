@@ -3,90 +3,13 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
-from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 
+from browser_env.task_spec import CLOCK_JS, TaskSpec, UnknownTaskError, pages_root
+
+__all__ = ["CLOCK_JS", "TaskSpec", "UnknownTaskError", "all_tasks", "bundled_tasks", "get_task", "load_spec", "pages_root"]
+
 REQUIRED_KEYS = ("name", "description", "instruction", "success", "max_steps", "max_fields")
-
-
-class UnknownTaskError(KeyError):
-    """A task id that no source provides."""
-
-    def __str__(self) -> str:  # KeyError quotes its message; keep it readable
-        return str(self.args[0])
-
-
-@dataclass(frozen=True)
-class TaskSpec:
-    """Metadata of one task page.
-
-    Attributes:
-        name: task id, e.g. ``click-button``.
-        page: path of the page relative to its mount root.
-        root: the folder served to the browser for this task.
-        description: what the page shows.
-        instruction: the instruction fields and where their values come from.
-        success: what counts as success.
-        max_steps: step limit; reaching it ends the episode ``truncated``.
-        max_fields: the most fields an instruction has.
-        instruction_space: number of distinct instructions, None if unknown.
-        trivial: whether a random policy is expected to succeed often.
-        source: ``bundled`` for our pages, ``miniwob`` for the official package's.
-        mount: URL prefix under which ``root`` is served.
-        init_scripts: extra scripts injected into the page before its own (after the driver),
-            e.g. an adapter giving official pages the qweb runtime protocol.
-        fields_from_utterance: turns the utterance into ordered (key, value) fields when the
-            page does not supply them (official tasks use the package's field extractor).
-        reload_on_reset: load the page afresh for every episode (user forms).
-        deterministic: whether a seed gives the same episode every time.
-        note: why a task is not deterministic, or other caveats.
-    """
-
-    name: str
-    page: str
-    root: Path
-    description: str
-    instruction: str
-    success: str
-    max_steps: int
-    max_fields: int
-    instruction_space: int | None = None
-    trivial: bool = False
-    source: str = "bundled"
-    mount: str = "/miniwob"
-    init_scripts: tuple[Path | str, ...] = ()
-    reload_on_reset: bool = False
-    fields_from_utterance: Callable[[str], list[tuple[str, str]]] | None = field(default=None, compare=False)
-    deterministic: bool = True
-    note: str = ""
-
-    def to_dict(self) -> dict:
-        """JSON-able metadata (for ``qweb tasks --json``)."""
-        return {
-            "name": self.name,
-            "source": self.source,
-            "description": self.description,
-            "instruction": self.instruction,
-            "success": self.success,
-            "max_steps": self.max_steps,
-            "max_fields": self.max_fields,
-            "instruction_space": self.instruction_space,
-            "trivial": self.trivial,
-            "deterministic": self.deterministic,
-            "note": self.note,
-        }
-
-
-def pages_root() -> Path:
-    """The installed ``miniwob_html`` folder."""
-    return Path(str(resources.files("miniwob_html")))
-
-
-# The virtual clock every page runs on (bundled pages load it with a script tag; user forms
-# and official pages get it injected before their runtime or adapter).
-CLOCK_JS = pages_root() / "core" / "clock.js"
 
 
 def load_spec(meta_path: Path, root: Path) -> TaskSpec:

@@ -6,7 +6,7 @@ import shutil
 
 import pytest
 
-from trainers.bench import bench_env, bench_vector, bench_vs_official
+from trainers.evaluation.bench import bench_env, bench_vector, bench_vs_official
 
 pytestmark = pytest.mark.browser
 

@@ -9,7 +9,8 @@ import pytest
 import torch
 
 from agent import QWeb, QWebConfig, Vocabulary, collate, encode_observation
-from trainers.checkpoint import (
+from trainers.evaluation.policy import make_checkpoint_policy
+from trainers.run.checkpoint import (
     Checkpoint,
     CheckpointError,
     check_compatible,
@@ -17,8 +18,7 @@ from trainers.checkpoint import (
     load_policy,
     save_checkpoint,
 )
-from trainers.config import DQNConfig
-from trainers.evaluate import make_checkpoint_policy
+from trainers.run.config import DQNConfig
 
 CFG = QWebConfig(vocab_size=200, embedding_dim=8, hidden_dim=16)
 
@@ -194,7 +194,7 @@ def test_model_config_refuses_sizes_out_of_range(kwargs):
 
 def test_a_crafted_inet_size_is_refused_before_anything_is_built(tmp_path, monkeypatch):
     from agent.inet import INETConfig
-    from trainers.inet_trainer import load_inet
+    from trainers.meta.inet_trainer import load_inet
 
     path = tmp_path / "inet.pt"
     save_checkpoint(path, Checkpoint(task="t", model={}, target={}, optimizer={}, vocab=Vocabulary(10).to_dict(),

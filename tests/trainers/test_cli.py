@@ -12,7 +12,7 @@ pytestmark = pytest.mark.browser
 
 
 def qweb(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "trainers.cli", *args], capture_output=True, text=True, timeout=300)
+    return subprocess.run([sys.executable, "-m", "trainers.cli.main", *args], capture_output=True, text=True, timeout=300)
 
 
 def test_tasks_json_lists_metadata():

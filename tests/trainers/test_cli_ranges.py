@@ -10,8 +10,8 @@ import argparse
 
 import pytest
 
-from trainers.cli import build_parser
-from trainers.train_spec import sets_from_flags
+from trainers.cli.main import build_parser
+from trainers.run.spec import sets_from_flags
 
 TRAIN = ("train", "--task", "click-test", "--steps", "10")
 INET = ("train-inet", "--task", "click-test", "--steps", "10")
@@ -57,7 +57,7 @@ BAD = [  # (command, option, a value out of its range)
 @pytest.mark.parametrize("command, flag, value", BAD, ids=[f"{c[0]} {f} {v}" for c, f, v in BAD])
 def test_a_value_out_of_range_is_refused_in_one_line_before_anything_starts(tmp_path, monkeypatch, capsys, command,
                                                                             flag, value):
-    from trainers.cli import main
+    from trainers.cli.main import main
 
     monkeypatch.setenv("QWEB_CHROMIUM", "/no/such/chromium")
     out = tmp_path / "out"

@@ -12,13 +12,13 @@ import pytest
 import torch
 
 from agent import QWebConfig
-from trainers.checkpoint import CheckpointError, load_checkpoint, load_policy
-from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
-from trainers.dqn import Trainer
-from trainers.experiment import best_checkpoint
-from trainers.metrics import read_metrics
-from trainers.rollout import RandomPolicy, run_episodes
-from trainers.seeding import EVAL_SEED_BASE
+from trainers.dqn.trainer import Trainer
+from trainers.evaluation.experiment import best_checkpoint
+from trainers.evaluation.rollout import RandomPolicy, run_episodes
+from trainers.run.checkpoint import CheckpointError, load_checkpoint, load_policy
+from trainers.run.config import CurriculumConfig, DQNConfig, RewardConfig
+from trainers.run.metrics import read_metrics
+from trainers.run.seeding import EVAL_SEED_BASE
 
 MODEL = QWebConfig(vocab_size=200, embedding_dim=16, hidden_dim=32)
 DQN = DQNConfig(learning_starts=50, eval_interval=100, eval_episodes=10, checkpoint_interval=100, log_interval=20, seed=0)
@@ -92,7 +92,7 @@ class Killed(BaseException):
 
 @pytest.mark.parametrize("where", ["before checkpoint.pt", "before the replay is renamed"])
 def test_a_kill_between_the_writes_of_a_save_still_resumes(tmp_path, monkeypatch, where):
-    import trainers.run_folder as run_folder
+    import trainers.run.folder as run_folder
 
     trainer(tmp_path, 60).run()
     target = "save_checkpoint" if where == "before checkpoint.pt" else "os"
@@ -203,7 +203,7 @@ def test_a_flipped_bit_in_any_run_file_stops_the_resume(tmp_path, finished_run, 
 def test_init_from_starts_a_new_run_with_the_saved_weights_and_added_inputs_at_zero(tmp_path, fake_obs):
     # A shallow run grows a pooled context and the acted flag: at step 0 it is the same policy.
     from agent import QWeb, Vocabulary, collate, encode_observation
-    from trainers.checkpoint import grown_state
+    from trainers.run.checkpoint import grown_state
 
     shallow = dataclasses.replace(MODEL, shallow=True)
     Trainer("fake-form", shallow, DQN, RewardConfig(), CurriculumConfig(), total_steps=120,

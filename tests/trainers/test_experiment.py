@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from browser_env import env_id
-from trainers.experiment import TrainingFailed, evaluate_greedy, read_run, train_run
+from trainers.evaluation.experiment import TrainingFailed, evaluate_greedy, read_run, train_run
 
 pytestmark = pytest.mark.browser
 

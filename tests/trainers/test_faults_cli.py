@@ -12,10 +12,10 @@ import time
 
 import pytest
 
-from trainers.checkpoint import load_checkpoint
+from trainers.run.checkpoint import load_checkpoint
 
 pytestmark = pytest.mark.browser
-TRAIN = [sys.executable, "-m", "trainers.cli", "train", "--task", "click-test", "--no-progress",
+TRAIN = [sys.executable, "-m", "trainers.cli.main", "train", "--task", "click-test", "--no-progress",
          "--set", "dqn.checkpoint_interval=50", "--set", "dqn.eval_interval=100000", "--set", "dqn.learning_starts=20"]
 
 

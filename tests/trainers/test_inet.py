@@ -10,9 +10,9 @@ from agent import Vocabulary, collate
 from agent.encoding import ATTRIBUTES
 from agent.inet import INET, INETConfig, encode_instruction_state, inet_actions, inet_composite_q, max_inet_q
 from tests.trainers.conftest import element
-from trainers.config import DQNConfig
-from trainers.inet_trainer import INETTrainer, Instructor, evaluate_instructions, load_inet
-from trainers.instruction_env import InstructionEnv, InstructionSample, save_pool, value_correct
+from trainers.meta.inet_trainer import INETTrainer, Instructor, evaluate_instructions, load_inet
+from trainers.meta.instruction_env import InstructionEnv, InstructionSample, save_pool, value_correct
+from trainers.run.config import DQNConfig
 
 VALUE, TEXT, ID = (ATTRIBUTES.index(a) for a in ("value", "text", "id"))
 WORDS = ("apple", "river", "stone", "maple", "cloud", "amber", "delta", "ember", "frost", "grove")

@@ -13,9 +13,9 @@ import pytest
 import torch
 
 from browser_env.rewards import potential_reward
-from trainers import learner
-from trainers.config import DQNConfig
-from trainers.learner import sync_target, td_update
+from trainers.dqn import learner
+from trainers.dqn.learner import sync_target, td_update
+from trainers.run.config import DQNConfig
 
 
 class LinearQ(torch.nn.Module):

@@ -10,12 +10,12 @@ from agent.inet import INETConfig
 from browser_env import make_env
 from browser_env.env import WebEnv
 from tests.trainers.conftest import element
-from trainers.checkpoint import load_checkpoint
-from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
-from trainers.inet_trainer import INETTrainer
-from trainers.meta import MetaGoal, MetaTaskEnv, MetaTrainer, locator, satisfied
-from trainers.metrics import read_metrics
-from trainers.rrnd import group_of, is_submit, knowledge_source, run_rrnd, task_knowledge
+from trainers.meta.inet_trainer import INETTrainer
+from trainers.meta.rrnd import group_of, is_submit, knowledge_source, run_rrnd, task_knowledge
+from trainers.meta.trainer import MetaGoal, MetaTaskEnv, MetaTrainer, locator, satisfied
+from trainers.run.checkpoint import load_checkpoint
+from trainers.run.config import CurriculumConfig, DQNConfig, RewardConfig
+from trainers.run.metrics import read_metrics
 
 TASK = "book-flight-form"
 

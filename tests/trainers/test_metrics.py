@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from trainers.metrics import TENSORBOARD_DIR, MetricsWriter, read_metrics
+from trainers.run.metrics import TENSORBOARD_DIR, MetricsWriter, read_metrics
 
 event_accumulator = pytest.importorskip("tensorboard.backend.event_processing.event_accumulator")
 

@@ -7,7 +7,7 @@ import torch
 
 from agent import QWeb, QWebConfig, Vocabulary, page_key
 from browser_env import make_env
-from trainers.evaluate import GreedyPolicy
+from trainers.evaluation.policy import GreedyPolicy
 
 pytestmark = pytest.mark.browser
 
@@ -51,8 +51,8 @@ def test_record_takes_the_actions_eval_takes(tmp_path) -> None:
     """
     import json
 
-    from trainers.record import record
-    from trainers.rollout import run_episodes
+    from trainers.evaluation.record import record
+    from trainers.evaluation.rollout import run_episodes
 
     torch.manual_seed(0)
     config = QWebConfig()

@@ -15,14 +15,14 @@ from pathlib import Path
 
 import pytest
 
-from trainers.checkpoint import Checkpoint, save_checkpoint
-from trainers.out_folder import LOCK_NAME, MARKER_NAME, OutFolderError, claim_out_folder
+from trainers.run.checkpoint import Checkpoint, save_checkpoint
+from trainers.run.out_folder import LOCK_NAME, MARKER_NAME, OutFolderError, claim_out_folder
 
 
 @pytest.fixture
 def qweb(monkeypatch, capsys):
     """Run ``qweb ARGS`` in this process: (exit status, stderr)."""
-    from trainers.cli import main
+    from trainers.cli.main import main
 
     monkeypatch.setenv("QWEB_CHROMIUM", "/no/such/chromium")  # a browser launch would fail naming it
 
@@ -156,7 +156,7 @@ def test_a_run_from_before_markers_resumes_and_is_marked(tmp_path):
 ROOT = Path(__file__).resolve().parents[2]
 HOLDER = textwrap.dedent("""
     import sys
-    from trainers.out_folder import claim_out_folder
+    from trainers.run.out_folder import claim_out_folder
     with claim_out_folder(sys.argv[1], "train"):
         print("held", flush=True)
         sys.stdin.read()  # until the test closes our stdin

@@ -10,7 +10,7 @@ import pytest
 import torch
 
 from agent import EncodedObs, QWebConfig, Vocabulary, encode_observation
-from trainers.replay import ReplayBuffer, ReplayFormatError, pack_records, unpack_records
+from trainers.dqn.replay import ReplayBuffer, ReplayFormatError, pack_records, unpack_records
 
 
 def encoded(fake_obs, seeds):

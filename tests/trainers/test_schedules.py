@@ -7,8 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from trainers.config import CurriculumConfig, DQNConfig
-from trainers.schedules import (
+from trainers.dqn.schedules import (
     curriculum_options,
     exploration_eps,
     goal_subset_size,
@@ -17,7 +16,8 @@ from trainers.schedules import (
     resolve_schedules,
     warm_start_p,
 )
-from trainers.seeding import EVAL_SEED_BASE, eval_seed, train_seed
+from trainers.run.config import CurriculumConfig, DQNConfig
+from trainers.run.seeding import EVAL_SEED_BASE, eval_seed, train_seed
 
 
 def test_warm_start_p_decays_linearly_to_zero():

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from trainers.seeding import (
+from trainers.run.seeding import (
     MAX_PAGE_SEED,
     MAX_RUN_SEED,
     TEST_SEED_BASE,

@@ -7,7 +7,7 @@ import dataclasses
 
 import pytest
 
-from trainers.config import (
+from trainers.run.config import (
     CurriculumConfig,
     DQNConfig,
     RewardConfig,

@@ -8,8 +8,8 @@ import sys
 import pytest
 import torch
 
-from trainers.checkpoint import load_checkpoint
-from trainers.metrics import read_metrics
+from trainers.run.checkpoint import load_checkpoint
+from trainers.run.metrics import read_metrics
 
 pytestmark = pytest.mark.browser
 SMALL = ("--set", "dqn.eval_interval=0", "--set", "dqn.checkpoint_interval=100", "--set", "dqn.learning_starts=50",
@@ -17,7 +17,7 @@ SMALL = ("--set", "dqn.eval_interval=0", "--set", "dqn.checkpoint_interval=100",
 
 
 def qweb(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "trainers.cli", *args], capture_output=True, text=True, timeout=600)
+    return subprocess.run([sys.executable, "-m", "trainers.cli.main", *args], capture_output=True, text=True, timeout=600)
 
 
 def test_a_preset_stopped_and_resumed_with_no_other_flag_is_the_uninterrupted_run(tmp_path):

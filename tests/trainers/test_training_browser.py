@@ -12,13 +12,13 @@ import torch
 
 from agent import QWebConfig
 from browser_env import make_env
-from trainers.checkpoint import load_checkpoint
-from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
-from trainers.dqn import Trainer
-from trainers.evaluate import make_checkpoint_policy
-from trainers.record import record
-from trainers.rollout import RandomPolicy, run_episodes
-from trainers.seeding import EVAL_SEED_BASE
+from trainers.dqn.trainer import Trainer
+from trainers.evaluation.policy import make_checkpoint_policy
+from trainers.evaluation.record import record
+from trainers.evaluation.rollout import RandomPolicy, run_episodes
+from trainers.run.checkpoint import load_checkpoint
+from trainers.run.config import CurriculumConfig, DQNConfig, RewardConfig
+from trainers.run.seeding import EVAL_SEED_BASE
 
 pytestmark = pytest.mark.browser
 
@@ -79,7 +79,7 @@ def test_record_writes_screenshots_trace_and_report(enter_text_run, tmp_path):
 
 
 def qweb(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "trainers.cli", *args], capture_output=True, text=True, timeout=300)
+    return subprocess.run([sys.executable, "-m", "trainers.cli.main", *args], capture_output=True, text=True, timeout=300)
 
 
 def test_cli_train_resume_and_eval(tmp_path):

@@ -10,14 +10,14 @@ import pytest
 import torch
 
 from agent import QWebConfig
-from trainers.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-from trainers.collect import VectorEnvs
-from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
-from trainers.dqn import Trainer
-from trainers.meta import MetaTrainer
-from trainers.metrics import read_metrics
-from trainers.rollout import RandomPolicy, run_episodes
-from trainers.seeding import EVAL_SEED_BASE, train_seed
+from trainers.dqn.collect import VectorEnvs
+from trainers.dqn.trainer import Trainer
+from trainers.evaluation.rollout import RandomPolicy, run_episodes
+from trainers.meta.trainer import MetaTrainer
+from trainers.run.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from trainers.run.config import CurriculumConfig, DQNConfig, RewardConfig
+from trainers.run.metrics import read_metrics
+from trainers.run.seeding import EVAL_SEED_BASE, train_seed
 
 MODEL = QWebConfig(vocab_size=200, embedding_dim=16, hidden_dim=32)
 DQN = DQNConfig(learning_starts=50, eval_interval=100, eval_episodes=10, checkpoint_interval=100, log_interval=20,

@@ -16,7 +16,7 @@ them under, plus ``[run]``::
 
     [model]                          # agent.QWebConfig fields
     shallow = true
-    [dqn]                            # trainers.config.DQNConfig fields
+    [dqn]                            # trainers.run.config.DQNConfig fields
     exploration_steps = 57500        # schedules are in absolute env steps
     [reward]                         # RewardConfig
     [curriculum]                     # CurriculumConfig
@@ -169,7 +169,7 @@ def parse_override(text: str) -> tuple[str, str, Any]:
 
 def _config_classes() -> dict[str, type]:
     from agent import QWebConfig
-    from trainers.config import CurriculumConfig, DQNConfig, RewardConfig
+    from trainers.run.config import CurriculumConfig, DQNConfig, RewardConfig
 
     return {"model": QWebConfig, "dqn": DQNConfig, "reward": RewardConfig, "curriculum": CurriculumConfig}
 

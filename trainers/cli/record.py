@@ -1,0 +1,50 @@
+"""``qweb record``: episodes of a policy with a screenshot per step, traces and an HTML report."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from trainers.cli.arg_types import element_cap, episode_seed, int_in
+from trainers.cli.common import make_policy
+from trainers.evaluation.policy import GreedyPolicy
+from trainers.run.out_folder import claim_out_folder
+
+HELP = 'record episodes'
+"""The line ``qweb --help`` shows for this command."""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``qweb record``."""
+    parser.add_argument("--task", required=True, help="task name")
+    parser.add_argument("--policy", required=True, help="oracle, random, or a checkpoint path")
+    parser.add_argument("--avoid-loops", action="store_true",
+                        help="a checkpoint acts without repeating an action in a page state it has been in this episode")
+    parser.add_argument("--episodes", type=int_in(ge=1, le=1000), default=3, help="episodes to record (default: 3)")
+    parser.add_argument("--out", required=True, help="output folder (index.html and one episode_NNN folder per episode)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace the recording already in --out: the files qweb wrote there are deleted first, "
+                        "any other file is left alone")
+    parser.add_argument("--seed", type=episode_seed, default=0, help="episode i uses seed SEED+i (default: 0)")
+    parser.add_argument("--element-cap", type=element_cap, default=100, help="most DOM elements observed (default: 100)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Record episodes with screenshots, traces and HTML reports. Returns the exit status."""
+    from browser_env import make_env
+    from browser_env.tasks import get_task
+    from trainers.evaluation.record import record
+
+    get_task(args.task)  # an unknown task is refused before the folder is touched
+    policy = make_policy(args.policy, args.avoid_loops)
+    with claim_out_folder(args.out, "record", overwrite=args.overwrite) as out:
+        env = make_env(args.task, element_cap=args.element_cap)
+        try:
+            results = record(env, policy, args.episodes, out, seed=args.seed)
+        finally:
+            env.close()
+    wins = sum(r["success"] for r in results)
+    kind = "greedy checkpoint" if isinstance(policy, GreedyPolicy) else args.policy
+    print(f"{args.task}: recorded {len(results)} episodes of {kind} ({wins} successes) in {args.out}")
+    print(f"open {Path(args.out) / 'index.html'}")
+    return 0
