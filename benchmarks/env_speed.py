@@ -1,7 +1,13 @@
 """Random-policy steps per second, resets included, for every bundled task.
 
-Usage: python benchmarks/env_speed.py [--seconds 10]
+Usage: python benchmarks/env_speed.py [--seconds 10] [--official login-user click-dialog ...]
 Writes results/env_speed.json and results/env_speed.md.
+
+The "x official" column is only ever a measurement of this run: for each task named in
+``--official`` the same page of the official MiniWoB++ env (Selenium) is stepped by the same
+random policy, alternating with ours (``trainers.evaluation.bench.bench_vs_official``), and
+the ratio is of those two figures. Tasks not named there, or with no official page of the same
+name, have no ratio.
 """
 
 from __future__ import annotations
@@ -11,11 +17,7 @@ import json
 from pathlib import Path
 
 import browser_env
-from trainers.evaluation.bench import bench_env, bench_vector, machine
-
-# Measured here on 2026-12-14 with the official MiniWoB++ gymnasium env (Selenium):
-# about 14 steps/s on click-test-2 and login-user (the issue's reference figure).
-OFFICIAL_STEPS_PER_SECOND = 14.0
+from trainers.evaluation.bench import bench_env, bench_vector, bench_vs_official, machine
 
 
 def main() -> None:
@@ -24,24 +26,30 @@ def main() -> None:
     ap.add_argument("--out", default="results")
     ap.add_argument("--num-envs", type=int, default=4, help="pages per vector env in the second table")
     ap.add_argument("--vector-tasks", nargs="*", default=["click-test", "login-user", "enter-text", "click-dialog"])
+    ap.add_argument("--official", nargs="*", default=["login-user", "click-dialog", "enter-password"],
+                    help="tasks also run on the official env, alternating with ours, for the ratio (needs the miniwob extra)")
     args = ap.parse_args()
     rows = [bench_env(t, args.seconds) for t in browser_env.bundled_tasks()]
+    versus = {t: bench_vs_official(t, 2 * args.seconds) for t in args.official}
     vrows = [bench_vector(t, args.seconds, args.num_envs) for t in args.vector_tasks]
     out = Path(args.out)
     out.mkdir(exist_ok=True)
-    (out / "env_speed.json").write_text(json.dumps({"machine": machine(), "rows": rows, "vector": vrows}, indent=1) + "\n")
+    (out / "env_speed.json").write_text(json.dumps({"machine": machine(), "rows": rows, "vector": vrows,
+                                                    "versus_official": versus}, indent=1) + "\n")
     lines = [
         f"# Environment speed: random policy, resets included ({machine()})",
         "",
-        f"Command: `python benchmarks/env_speed.py --seconds {args.seconds:g}`. "
-        f"Ratio: against the ~{OFFICIAL_STEPS_PER_SECOND:g} steps/s of the official MiniWoB++ env (Selenium) here.",
+        f"Command: `python benchmarks/env_speed.py --seconds {args.seconds:g} --official {' '.join(args.official)}`. "
+        "The ratio columns are of this run only: ours and the official MiniWoB++ env (Selenium) on the same task, "
+        "alternating (2 rounds each).",
         "",
-        "| task | steps/s | episodes/s | x official |",
-        "|---|---|---|---|",
+        "| task | steps/s | episodes/s | ours, alternating | official, alternating | x official |",
+        "|---|---|---|---|---|---|",
     ]
     for r in rows:
-        ratio = r["steps_per_second"] / OFFICIAL_STEPS_PER_SECOND
-        lines.append(f"| {r['task']} | {r['steps_per_second']} | {r['episodes_per_second']} | {ratio:.0f}x |")
+        v = versus.get(r["task"])
+        pair = f"{v['steps_per_second']} | {v['official_steps_per_second']} | {v['ratio']}x" if v else " |  | "
+        lines.append(f"| {r['task']} | {r['steps_per_second']} | {r['episodes_per_second']} | {pair} |")
     single = {r["task"]: r["steps_per_second"] for r in rows}
     lines += [
         "",
@@ -50,15 +58,12 @@ def main() -> None:
         f"`qweb bench --task T --seconds {args.seconds:g} --num-envs {args.num_envs}`; "
         "steps count actions taken (autoreset steps excluded).",
         "",
-        "| task | steps/s | episodes/s | x one env | x official |",
-        "|---|---|---|---|---|",
+        "| task | steps/s | episodes/s | x one env |",
+        "|---|---|---|---|",
     ]
     for r in vrows:
         sps = r["steps_per_second"]
-        lines.append(
-            f"| {r['task']} | {sps} | {r['episodes_per_second']} | {sps / single[r['task']]:.1f}x | "
-            f"{sps / OFFICIAL_STEPS_PER_SECOND:.0f}x |"
-        )
+        lines.append(f"| {r['task']} | {sps} | {r['episodes_per_second']} | {sps / single[r['task']]:.1f}x |")
     (out / "env_speed.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -100,7 +100,7 @@ def bench_trainer(run: Path, into: Path, **model_changes: Any) -> Any:
 
 def time_updates(trainer: Any, n: int) -> dict[str, float]:
     """Wall and CPU milliseconds per ``td_update`` (median of rounds of 10, after 5 warm-up updates)."""
-    from trainers.dqn.trainer import td_update
+    from trainers.dqn.learner import td_update
 
     def update() -> None:
         td_update(trainer.model, trainer.target, trainer.optimizer, trainer.rb, trainer.dqn)
@@ -226,7 +226,7 @@ def serve_updates(run: Path) -> None:
     """``compare``'s timing process: each line N on stdin is answered by one JSON line timing N updates."""
     import sys
 
-    from trainers.dqn.trainer import td_update
+    from trainers.dqn.learner import td_update
 
     with tempfile.TemporaryDirectory() as tmp:
         trainer = bench_trainer(run, Path(tmp) / "run")

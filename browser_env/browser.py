@@ -8,25 +8,33 @@ included) resolve nowhere, which stops WebSocket, preconnect and DNS prefetch;
 WebRTC may send no UDP (launch flag) and its constructors, with WebTransport's,
 are removed from every frame (``js/sandbox.js``). Service workers are blocked.
 The page's own navigations of its top frame are cancelled in the page
-(``js/driver.js``) or, failing that, answered 204 here and recorded: the
-document stays put, and only the environment ever loads one there.
+(``js/navigation.js``, a part of the driver) or, failing that, answered 204 here and
+recorded: the document stays put, and only the environment ever loads one there.
 """
 
 from __future__ import annotations
 
+import functools
+import json
 import logging
 import mimetypes
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import Any
 from urllib.parse import unquote, urlsplit
 
+from browser_env.elements import driver_constants
+
 logger = logging.getLogger(__name__)
 
 ORIGIN = "http://qweb.local"
-DRIVER_JS = Path(__file__).with_name("js") / "driver.js"
-SANDBOX_JS = Path(__file__).with_name("js") / "sandbox.js"
+JS_DIR = Path(__file__).with_name("js")
+DRIVER_JS = JS_DIR / "driver.js"
+SANDBOX_JS = JS_DIR / "sandbox.js"
+_INCLUDE = re.compile(r"^[ \t]*// @include ([\w-]+\.js)[ \t]*$", re.MULTILINE)
+_CONSTANTS = "QWEB_ELEMENTS"
 DEBIAN_CHROMIUM = "/usr/lib/chromium/chromium"
 
 # Flags that keep Chromium quiet on a closed network and fast when headless.
@@ -48,6 +56,30 @@ CHROMIUM_ARGS = (
     # address): no UDP unless proxied, and there is no proxy. js/sandbox.js removes the API too.
     "--webrtc-ip-handling-policy=disable_non_proxied_udp",
 )
+
+
+def build_driver_script(constants: dict[str, Any] | None = None) -> str:
+    """The page driver's source: ``js/driver.js`` with its parts and the element facts put in.
+
+    Each ``// @include <part>.js`` line of driver.js becomes that file of ``js/``, so the parts
+    share the driver's one function scope and leave no global behind; the driver gets
+    ``constants`` (JSON data) as ``ELEMENTS``.
+
+    Args:
+        constants: what the driver is given; ``elements.driver_constants()`` unless set (a test
+            gives it facts it cannot serve, to see it refuse to load).
+    """
+    source, parts = _INCLUDE.subn(lambda m: (JS_DIR / m.group(1)).read_text(), DRIVER_JS.read_text())
+    if not parts or source.count(_CONSTANTS) != 1:
+        raise RuntimeError(f"{DRIVER_JS} has no @include lines or not one {_CONSTANTS}")
+    source = source.replace(_CONSTANTS, json.dumps(driver_constants() if constants is None else constants))
+    return source + f"\n//# sourceURL={DRIVER_JS}"  # what Playwright adds to a script file
+
+
+@functools.cache
+def driver_script() -> str:
+    """The page driver's source, built once per process (``build_driver_script``)."""
+    return build_driver_script()
 
 
 class BrowserNotFoundError(RuntimeError):
@@ -208,5 +240,5 @@ def new_context(browser, sandbox: Sandbox, width: int = 340, height: int = 440):
     )
     ctx.route("**/*", sandbox.handle)
     ctx.add_init_script(path=str(SANDBOX_JS))
-    ctx.add_init_script(path=str(DRIVER_JS))
+    ctx.add_init_script(script=driver_script())
     return ctx

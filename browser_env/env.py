@@ -4,55 +4,28 @@ from __future__ import annotations
 
 import copy
 import io
-import json
 import logging
 import threading
 from typing import Any
-from urllib.parse import urldefrag
 
 import gymnasium as gym
 import numpy as np
-from playwright.sync_api import Error as PlaywrightError
 
 from browser_env.actions import ActionKind, WebAction
-from browser_env.browser import ORIGIN
 from browser_env.rewards import FAILURE_REWARD, potential_reward, task_reward
-from browser_env.session import (
-    BrowserCrashedError,
-    PageScriptError,
-    PageSession,
-    PageTimeoutError,
-    browser_alive,
-    watchdog,
-)
+from browser_env.session import BrowserCrashedError, PageScriptError, PageTimeoutError
 from browser_env.spaces import action_space, observation_space, to_element
+from browser_env.step_info import StepInfo
+from browser_env.task_page import CONTEXT_GONE, TaskPage, call_expression
 from browser_env.tasks import TaskSpec, get_task
 
-logger = logging.getLogger(__name__)
+__all__ = ["GoalOutsideTreeError", "StepInfo", "WebEnv", "call_expression"]
 
-_CONTEXT_GONE = (
-    "Execution context was destroyed", "Cannot find default execution context", "Target page, context or browser has been closed",
-    "Session closed", "navigat",
-)
+logger = logging.getLogger(__name__)
 
 
 class GoalOutsideTreeError(RuntimeError):
     """The oracle's next target is an element the capped observation does not show."""
-
-
-def call_expression(method: str, args: list | tuple) -> str:
-    """The page call ``__qweb.call('[method, args]')``: a JSON question, a JSON answer.
-
-    Both are strings, so a page that replaced JSON, Array.prototype or the iterators touches
-    neither (driver.js keeps its own built-ins, and session.evaluate runs no page script).
-    """
-    return "__qweb.call(" + json.dumps(json.dumps([method, list(args)], default=_plain)) + ")"
-
-
-def _plain(value: Any) -> Any:
-    if hasattr(value, "item"):  # numpy scalars
-        return value.item()
-    raise TypeError(f"page call argument {value!r} is not JSON data")
 
 
 class WebEnv(gym.Env):
@@ -126,13 +99,11 @@ class WebEnv(gym.Env):
         self.dense_reward = dense_reward
         self.gamma = gamma
         self.max_steps = int(max_steps or self.task.max_steps)
-        self.call_timeout = float(call_timeout)
         self._opts = {"cap": self.element_cap, "step_ms": step_ms}
         self.observation_space = observation_space(self.element_cap)
         self.action_space = action_space(self.element_cap, self.task.max_fields)
-        self._session = PageSession({self.task.mount: self.task.root}, init_scripts=self.task.init_scripts)
-        self._url = f"{ORIGIN}{self.task.mount}/{self.task.page}"
-        self._loaded = False
+        self._task_page = TaskPage(self.task, call_timeout)
+        self._session = self._task_page.session
         self._obs: dict[str, Any] | None = None
         self._fields: list[list[str]] = []
         self._page_field: list[int] = []
@@ -141,7 +112,6 @@ class WebEnv(gym.Env):
         self._steps = 0
         self._done = True
         self._warned_cap = False
-        self._page_left = False  # the page left by itself: the next load starts on a fresh one
 
     # ------------------------------------------------------------------ page --
     @property
@@ -149,77 +119,14 @@ class WebEnv(gym.Env):
         """The live Playwright page (for screenshots and debugging)."""
         return self._session.open()
 
+    @property
+    def call_timeout(self) -> float:
+        """Seconds a page call may take before the watchdog restarts the browser."""
+        return self._task_page.call_timeout
+
     def _call(self, method: str, *args: Any) -> Any:
-        """Call ``__qweb.<method>(*args)`` in the page; one round trip.
-
-        The page answers with a JSON string: Playwright validates structured results
-        field by field, which costs more than the whole step on big trees.
-        """
-        page = self._session.open()
-        dog = watchdog()
-        dog.arm(self.call_timeout)
-        try:
-            raw = self._session.evaluate(call_expression(method, args))
-        except PlaywrightError as exc:
-            dog.disarm()
-            raise self._failure(exc, page) from exc
-        finally:
-            dog.disarm()
-        return self._decode(raw)
-
-    def _decode(self, raw: str) -> Any:
-        errs = self._session.take_errors()
-        if errs:
-            raise PageScriptError(f"{self.task.name}: page script error: {errs[0]}")
-        if type(raw) is not str:
-            raise PageScriptError(f"{self.task.name}: the page's answer is not the driver's (got {type(raw).__name__}); "
-                                  "did a page script replace window.__qweb?")
-        try:
-            return json.loads(raw)
-        except ValueError as exc:
-            raise PageScriptError(f"{self.task.name}: the page's answer is not JSON ({exc})") from exc
-
-    def _failure(self, exc: Exception, page: Any) -> Exception:
-        """Turn a failed page call into the error that says what happened."""
-        errs = self._session.take_errors()
-        msg = str(exc).splitlines()[0]
-        if watchdog().fired:
-            self._loaded = False
-            return PageTimeoutError(
-                f"{self.task.name}: the page did not answer within {self.call_timeout:g}s (an endless script?); "
-                "the browser was restarted and the next reset recovers"
-            )
-        if not browser_alive() or self._session.crashed or page.is_closed() or "Target crashed" in msg:
-            self._loaded = False
-            return BrowserCrashedError(f"{self.task.name}: the browser died ({msg})")
-        if errs:
-            return PageScriptError(f"{self.task.name}: page script error: {errs[0]}")
-        return PageScriptError(f"{self.task.name}: {msg}")
-
-    def _load(self, fresh_page: bool = False) -> None:
-        """Load the task page; on a fresh page when the old one left by itself."""
-        self._loaded = False
-        self._session.open()
-        self._session.take_errors()
-        fresh_page, self._page_left = fresh_page or self._page_left, False
-        dog = watchdog()
-        dog.arm(2 * self.call_timeout + 1)  # a load the old page interrupts is tried once more
-        try:
-            self._session.load(self._url, self.call_timeout, fresh_page=fresh_page)
-        except PlaywrightError as exc:
-            dog.disarm()
-            err = self._failure(exc, self._session.page or self._session.open())
-            raise type(err)(f"{self.task.name}: could not load {self._url}: {err}") from exc
-        finally:
-            dog.disarm()
-        errs = self._session.take_errors()
-        if errs:
-            raise PageScriptError(f"{self.task.name}: page script error while loading: {errs[0]}")
-        self._loaded = True
-
-    def _on_task_page(self) -> bool:
-        page = self._session.page
-        return page is not None and not page.is_closed() and urldefrag(page.url)[0] == self._url
+        """Call ``__qweb.<method>(*args)`` in the page; one round trip (``TaskPage.call``)."""
+        return self._task_page.call(method, *args)
 
     # ------------------------------------------------------------------- gym --
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
@@ -262,10 +169,9 @@ class WebEnv(gym.Env):
         self._done = False
         self._potential = float(out["status"]["potential"])
         self._obs = self._observation(out, instruction)
-        info = self._info(out, invalid=None)
-        info.update(instruction=instruction["fields"], utterance=instruction["utterance"], goal=instruction["goal"])
-        info["seed"] = page_seed
-        return self._obs, info
+        info = StepInfo.from_answer(out, self._steps, None, instruction=instruction["fields"],
+                                    utterance=instruction["utterance"], goal=instruction["goal"], seed=page_seed)
+        return self._obs, info.as_dict()
 
     def _narrow_fields(self, instruction: dict) -> None:
         # Goal simulation with the sub-instruction: the fields the sub-goal's items name. A
@@ -285,7 +191,7 @@ class WebEnv(gym.Env):
         except PageScriptError as exc:
             if not self.left_page(exc):
                 raise
-            self._load(fresh_page=True)
+            self._task_page.load(fresh_page=True)
             return self.check_reset(self._call("reset", *args), fresh=True)
 
     def left_page(self, exc: Exception) -> bool:
@@ -293,15 +199,11 @@ class WebEnv(gym.Env):
 
         (A document that no request made, such as about:blank, gets past the sandbox.)
         """
-        return not isinstance(exc, PageTimeoutError) and any(s in str(exc) for s in _CONTEXT_GONE)
+        return not isinstance(exc, PageTimeoutError) and any(s in str(exc) for s in CONTEXT_GONE)
 
     def prepare_page(self) -> bool:
         """Load the task page when the episode needs it fresh; whether it did."""
-        left = self._loaded and not self._on_task_page()  # since the last episode ended
-        if self.task.reload_on_reset or not self._loaded or left:
-            self._load(fresh_page=left)
-            return True
-        return False
+        return self._task_page.prepare(self.task.reload_on_reset)
 
     def check_reset(self, out: dict, fresh: bool) -> dict:
         """The driver's reset answer, or the error of a page that navigated by itself while loading.
@@ -311,15 +213,7 @@ class WebEnv(gym.Env):
             fresh: whether the page was loaded for this reset (then navigations the sandbox
                 held back since are the new document's own).
         """
-        sandbox = self._session.sandbox
-        moved = out.get("navigated_at_load") or (sandbox.navigations[0] if fresh and sandbox.navigations else None)
-        sandbox.navigations.clear()
-        if moved:
-            self._loaded = False
-            raise PageScriptError(
-                f"{self.task.name}: the page navigated by itself while loading ({moved}); "
-                f"a task page must stay on {self._url}"
-            )
+        self._task_page.check_loaded(out, fresh)
         if out["dom"]["dropped"] and not self._warned_cap:
             self._warned_cap = True
             logger.warning("%s: %d elements beyond element_cap=%d are not observed; raise element_cap to show them",
@@ -357,23 +251,14 @@ class WebEnv(gym.Env):
 
     def _finish_step(self, out: dict | None, invalid: str | None, exc: Exception | None) -> tuple:
         """Rewards, episode end and observation from the page's answer (or its failure)."""
-        navigated = None
         if isinstance(exc, BrowserCrashedError):
             return self._end_crashed(exc)
         if isinstance(exc, PageTimeoutError):
             self._done = True
             raise exc
-        if exc is not None:
-            if not any(s in str(exc) for s in _CONTEXT_GONE) and self._on_task_page():
-                raise exc
-            navigated, self._page_left = "page navigated away", True
-        else:
+        if out is not None:
             invalid = out.get("invalid") or invalid
-            navigated = out.get("navigated")
-            if navigated is None and self._session.sandbox.navigations:
-                navigated = "navigation to " + self._session.sandbox.navigations.pop()
-        if navigated is None and not self._on_task_page():
-            navigated, self._page_left = (self._session.page.url if self._session.page else "page closed"), True
+        navigated = self._task_page.navigation(out, exc)
         # A task that ended itself this step keeps its verdict (a submit whose handler also
         # calls form.submit()); the navigation, held back by the sandbox, changes nothing.
         if navigated is not None and (out is None or not out["status"]["done"]):
@@ -390,29 +275,23 @@ class WebEnv(gym.Env):
         self._potential = potential
         self._done = done or step_limit
         self._obs = self._observation(out)
-        info = self._info(out, invalid)
-        if step_limit:
-            info["step_limit"] = True
-        return self._obs, reward, done or step_limit, False, info
+        info = StepInfo.from_answer(out, self._steps, invalid, step_limit=step_limit)
+        return self._obs, reward, done or step_limit, False, info.as_dict()
 
     def _end_crashed(self, exc: Exception) -> tuple[dict, float, bool, bool, dict]:
         # A dead browser is nobody's fault in the episode: truncate it; reset relaunches.
         logger.warning("%s: %s; episode truncated", self.task.name, exc)
         self._done = True
-        info = {"success": False, "potential": self._potential, "satisfied": [], "invalid_action": None,
-                "elements_dropped": 0, "steps": self._steps, "browser_crashed": str(exc)}
-        return copy.deepcopy(self._obs), task_reward(False, False), False, True, info
+        info = StepInfo.without_answer(self._potential, self._steps, browser_crashed=str(exc))
+        return copy.deepcopy(self._obs), task_reward(False, False), False, True, info.as_dict()
 
     def _end_navigated(self, where: str) -> tuple[dict, float, bool, bool, dict]:
         # Leaving the task page ends the episode as a failure; next reset reloads.
         logger.info("%s: page navigated away (%s); episode fails", self.task.name, where)
-        self._loaded = False
-        if self._session.sandbox is not None:
-            self._session.sandbox.navigations.clear()
+        self._task_page.forget()
         self._done = True
-        info = {"success": False, "potential": self._potential, "satisfied": [], "invalid_action": None,
-                "elements_dropped": 0, "steps": self._steps, "navigated": where}
-        return copy.deepcopy(self._obs), FAILURE_REWARD, True, False, info
+        info = StepInfo.without_answer(self._potential, self._steps, navigated=where)
+        return copy.deepcopy(self._obs), FAILURE_REWARD, True, False, info.as_dict()
 
     def _resolve(self, action: dict | WebAction) -> tuple[WebAction | None, str | None]:
         """Map an action to a ref-addressed WebAction, or say why it is invalid."""
@@ -441,17 +320,6 @@ class WebEnv(gym.Env):
             # Fresh containers every step: users keep observations around.
             "fields": tuple({"key": k, "value": v} for k, v in self._fields),
             "elements": tuple(to_element(e) for e in out["dom"]["elements"]),
-        }
-
-    def _info(self, out: dict, invalid: str | None) -> dict:
-        status = out["status"]
-        return {
-            "success": bool(status["done"] and status["success"]),
-            "potential": float(status["potential"]),
-            "satisfied": list(status["satisfied"]),
-            "invalid_action": invalid,
-            "elements_dropped": int(out["dom"]["dropped"]),
-            "steps": self._steps,
         }
 
     # ---------------------------------------------------------------- extras --

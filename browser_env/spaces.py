@@ -8,7 +8,9 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-ELEMENT_TEXT_KEYS = ("tag", "text", "value", "id", "class", "name", "type", "placeholder", "aria_label")
+from browser_env.elements import ELEMENT_ATTRIBUTES
+
+ELEMENT_TEXT_KEYS = ELEMENT_ATTRIBUTES
 ELEMENT_FLAG_KEYS = ("checked", "selected", "focused", "visible", "leaf", "acted")
 MAX_TEXT = 1000
 

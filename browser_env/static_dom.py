@@ -12,6 +12,8 @@ import re
 
 import lxml.html
 
+from browser_env.elements import ELEMENT_ATTRIBUTES
+
 SKIP = {"script", "style", "noscript", "template", "meta", "link", "head", "title", "br"}
 _SPACE = re.compile(r"\s+")
 _HIDDEN_STYLE = re.compile(r"(display\s*:\s*none|visibility\s*:\s*hidden)", re.I)
@@ -63,6 +65,22 @@ def _children(el) -> list:  # noqa: ANN001
     return [c for c in el if isinstance(c.tag, str) and c.tag not in SKIP]
 
 
+# How each text attribute is read from markup, as js/extract.js reads it from the live element.
+_READERS = {
+    "tag": lambda el: el.tag,
+    "text": lambda el: "",  # filled in once the leaves are known
+    "value": _value,
+    "id": lambda el: el.get("id", ""),
+    "class": lambda el: _clean(el.get("class", ""), 200),
+    "name": lambda el: el.get("name", ""),
+    "type": lambda el: el.get("type", ""),
+    "placeholder": lambda el: el.get("placeholder", ""),
+    "aria_label": lambda el: _clean(el.get("aria-label") or el.get("title") or "", 200),
+}
+if set(_READERS) != set(ELEMENT_ATTRIBUTES):
+    raise RuntimeError(f"static_dom reads {sorted(_READERS)}, the observation has {sorted(ELEMENT_ATTRIBUTES)}")
+
+
 def extract_static(html: str, cap: int = 100, include_hidden: bool = False, text_length: int = 120) -> dict:
     """Build the element tree from HTML, as the live extractor does.
 
@@ -98,15 +116,12 @@ def extract_static(html: str, cap: int = 100, include_hidden: bool = False, text
             dropped += 1
             continue
         bbox = [float(v) for v in el.get("data-qweb-bbox", "0,0,0,0").split(",")]
-        node = {
-            "ref": ref_of(el), "parent": parent, "depth": depth, "tag": el.tag, "text": "",
-            "value": _value(el), "id": el.get("id", ""), "class": _clean(el.get("class", ""), 200),
-            "name": el.get("name", ""), "type": el.get("type", ""), "placeholder": el.get("placeholder", ""),
-            "aria_label": _clean(el.get("aria-label") or el.get("title") or "", 200),
-            "checked": _flag(el, "checked", "checked"), "selected": _flag(el, "selected", "selected"),
-            "focused": _flag(el, "focused"), "visible": vis, "acted": _flag(el, "acted"), "bbox": bbox,
-            "leaf": True,
-        }
+        node = {"ref": ref_of(el), "parent": parent, "depth": depth}
+        node.update((name, _READERS[name](el)) for name in ELEMENT_ATTRIBUTES)
+        node.update(
+            checked=_flag(el, "checked", "checked"), selected=_flag(el, "selected", "selected"),
+            focused=_flag(el, "focused"), visible=vis, acted=_flag(el, "acted"), bbox=bbox, leaf=True,
+        )
         out.append(node)
         nodes[node["ref"]] = el
         for c in reversed(_children(el)):

@@ -22,8 +22,9 @@ import numpy as np
 from gymnasium.vector.utils import batch_space
 from playwright.sync_api import Error as PlaywrightError
 
-from browser_env.env import WebEnv, call_expression
+from browser_env.env import WebEnv
 from browser_env.session import BrowserCrashedError, PageScriptError, evaluate_answer, evaluate_params, watchdog
+from browser_env.task_page import call_expression
 
 logger = logging.getLogger(__name__)
 
@@ -74,10 +75,10 @@ class WebVectorEnv(gym.vector.VectorEnv):
             except PlaywrightError as exc:
                 raw = exc
             if isinstance(raw, PlaywrightError):
-                results.append((None, env._failure(raw, page)))
+                results.append((None, env._task_page.failure(raw, page)))
                 continue
             try:
-                results.append((env._decode(raw), None))
+                results.append((env._task_page.decode(raw), None))
             except PageScriptError as exc:
                 results.append((None, exc))
         return results

@@ -4,12 +4,16 @@
 // read the task status and extract the element tree. Element refs are small
 // integers, stable for the life of an episode (reset clears them).
 //
+// The driver is this file with its parts (navigation.js, extract.js, actions.js, snapshot.js)
+// put in at their `@include` lines, all in one function scope, and the element facts of
+// browser_env/elements.py passed in as ELEMENTS: browser_env.browser.driver_script builds it.
+//
 // A page may replace any global it likes (JSON.stringify, Array.prototype.push,
 // document.querySelector, ...), before or after the driver runs. The driver therefore
 // takes its own references to every built-in function it calls while it runs first,
 // and calls only those; `__qweb` itself cannot be replaced. What it reads through DOM
 // attributes (tagName, value, children) is the page's DOM as the page presents it.
-(function () {
+(function (ELEMENTS) {
   'use strict';
   if (window.__qweb) return;
 
@@ -21,6 +25,8 @@
   const getOwnPropertyDescriptor = Object.getOwnPropertyDescriptor;
   const freeze = Object.freeze;
   const assign = Object.assign;
+  const create = Object.create;
+  const keys = Object.keys;
   const hasOwn = uncurry(Object.prototype.hasOwnProperty);
   const isPrototypeOf = uncurry(Object.prototype.isPrototypeOf);
   const isArray = Array.isArray;
@@ -99,233 +105,11 @@
     refOf = new WeakMapCtor(); byRef = new MapCtor(); nextRef = 0; navigating = null; acted = new WeakSetCtor();
   }
 
-  // Leaving the task page (a real link, a form submit, a new window, location=, a meta
-  // refresh) ends the episode. The click and submit listeners run last, after the page's
-  // own handlers; the sandbox keeps the document where it is (the navigation is cancelled
-  // here, or answered 204 by the request route), so only the environment loads pages.
-  let navigating = null;
-  function noteNavigation(what) {
-    if (episodes === 0) { if (loadNavigation === null) loadNavigation = what; } else if (navigating === null) navigating = what;
-  }
-  function withoutHash(href) { const i = strIndexOf(href, '#'); return i < 0 ? href : strSlice(href, 0, i); }
-  const isTop = window.top === window;
-  addListener(window, 'click', function (ev) {
-    if (ev.defaultPrevented || !ev.target || !ev.target.closest) return;
-    const a = closest(ev.target, 'a[href]');
-    if (!a) return;
-    const to = urlHref(new URLCtor(getAttr(a, 'href'), location.href));
-    if (a.target && a.target !== '_self') noteNavigation('link opens a new window: ' + to);
-    else if (withoutHash(to) !== withoutHash(location.href)) noteNavigation('link to ' + to);
-  }, false);
-  addListener(window, 'submit', function (ev) { if (!ev.defaultPrevented) noteNavigation('form submitted'); }, false);
-  window.open = function (url) { noteNavigation('window.open(' + toStr(url) + ')'); return null; };
-  // form.submit() fires no submit event.
-  HTMLFormElement.prototype.submit = function () {
-    if (isTop) noteNavigation('form.submit()');
-    return apply(formSubmit, this, arguments);
-  };
-  const nav = isTop ? window.navigation : null;
-  if (nav) {
-    addListener(nav, 'navigate', function (ev) {
-      if (ev.destination.sameDocument) return;
-      if (ev.cancelable) preventDefault(ev);
-      noteNavigation('navigation to ' + ev.destination.url);
-    }, false);
-    // A step through history to another document cannot be cancelled (and one to about:blank
-    // makes no request); such steps are refused here. Same-document ones (pushState) go ahead.
-    const entries = uncurry(Navigation.prototype.entries);
-    const currentEntry = uncurry(getOwnPropertyDescriptor(Navigation.prototype, 'currentEntry').get);
-    const leaves = function (delta) {
-      const list = entries(nav);
-      const cur = currentEntry(nav);
-      const i = (cur ? cur.index : -1) + delta;
-      return delta !== 0 && (i < 0 || i >= list.length || !list[i].sameDocument);
-    };
-    // What a refused navigation.back() or traverseTo() returns: promises that never settle
-    // (a rejected one would surface as the page's own error).
-    const PromiseCtor = Promise;
-    const refused = function (who) {
-      const never = function () { return new PromiseCtor(function () {}); };
-      return who === 'history' ? undefined : { committed: never(), finished: never() };
-    };
-    const guard = function (proto, name, delta, who) {
-      const original = proto[name];
-      proto[name] = function () {
-        const d = delta === null ? +arguments[0] || 0 : delta;
-        if (!leaves(d)) return apply(original, this, arguments);
-        noteNavigation(who + '.' + name + '(' + (delta === null ? d : '') + ')');
-        return refused(who);
-      };
-    };
-    guard(History.prototype, 'back', -1, 'history');
-    guard(History.prototype, 'forward', 1, 'history');
-    guard(History.prototype, 'go', null, 'history');
-    guard(Navigation.prototype, 'back', -1, 'navigation');
-    guard(Navigation.prototype, 'forward', 1, 'navigation');
-    const traverseTo = Navigation.prototype.traverseTo;
-    Navigation.prototype.traverseTo = function (key) {
-      const list = entries(nav);
-      for (let i = 0; i < list.length; i++) if (list[i].key === key && list[i].sameDocument) return apply(traverseTo, this, arguments);
-      noteNavigation('navigation.traverseTo()');
-      return refused('navigation');
-    };
-  }
+  // @include navigation.js
 
-  function refFor(el) {
-    let r = weakMapGet(refOf, el);
-    if (r === undefined) { r = nextRef++; weakMapSet(refOf, el, r); mapSet(byRef, r, el); }
-    return r;
-  }
+  // @include extract.js
 
-  const SKIP = lookup(['SCRIPT', 'STYLE', 'NOSCRIPT', 'TEMPLATE', 'META', 'LINK', 'HEAD', 'TITLE', 'BR']);
-  const VISIBILITY = freeze({ checkVisibilityCSS: true });
-  function clean(s, n) { s = strTrim(regexpReplace(space, s || '', ' ')); return s.length > n ? strSlice(s, 0, n) : s; }
-
-  function isVisible(el) {
-    if (checkVisibility !== null && !checkVisibility(el, VISIBILITY)) return false;
-    if (el.tagName === 'INPUT' && el.type === 'hidden') return false;
-    return true;
-  }
-
-  function ownText(el) {
-    let s = '';
-    const nodes = el.childNodes;
-    for (let i = 0; i < nodes.length; i++) if (nodes[i].nodeType === 3) s += nodes[i].nodeValue;
-    return s;
-  }
-
-  function rootElement() { return getById(document, 'area') || document.body; }
-
-  /**
-   * The element tree in document (pre-)order, at most opts.cap elements.
-   * Invisible subtrees are skipped unless opts.include_hidden.
-   */
-  function extract(opts) {
-    opts = opts || {};
-    const cap = opts.cap || 100;
-    const includeHidden = Boolean(opts.include_hidden);
-    const textLen = opts.text_length || 120;
-    const out = [];
-    let dropped = 0;
-    let hidden = 0;
-    const active = document.activeElement;
-    const root = rootElement();
-    if (!root) return { elements: out, dropped: 0, hidden: 0, total: 0, cap: cap };
-    // A flat stack of (element, parent ref, depth) triples, popped in document order.
-    const stack = [root, -1, 0];
-    let top = 3;
-    while (top > 0) {
-      const depth = stack[--top];
-      const parent = stack[--top];
-      const el = stack[--top];
-      if (SKIP[el.tagName] === true) continue;
-      const vis = isVisible(el);
-      if (!vis && !includeHidden) { hidden++; continue; }
-      if (out.length >= cap) { dropped++; continue; }
-      const ref = refFor(el);
-      const rect = getRect(el);
-      const tag = strLower(el.tagName);
-      const hasValue = tag === 'input' || tag === 'textarea' || tag === 'select';
-      out[out.length] = {
-        ref: ref, parent: parent, depth: depth, tag: tag,
-        text: '', value: hasValue ? toStr(el.value == null ? '' : el.value) : '',
-        id: el.id || '', class: typeof el.className === 'string' ? clean(el.className, 200) : '',
-        name: getAttr(el, 'name') || '', type: getAttr(el, 'type') || '',
-        placeholder: getAttr(el, 'placeholder') || '',
-        aria_label: clean(getAttr(el, 'aria-label') || getAttr(el, 'title') || '', 200),
-        checked: Boolean(el.checked), selected: Boolean(el.selected),
-        focused: el === active, visible: vis, acted: weakSetHas(acted, el),
-        bbox: [rect.x, rect.y, rect.width, rect.height], leaf: true,
-      };
-      // Push children in reverse so they pop in document order.
-      const kids = el.children;
-      for (let i = kids.length - 1; i >= 0; i--) {
-        const c = kids[i];
-        if (SKIP[c.tagName] === true) continue;
-        stack[top++] = c; stack[top++] = ref; stack[top++] = depth + 1;
-      }
-    }
-    // A leaf has no extracted children; leaves carry their whole text.
-    const hasChild = { __proto__: null };
-    for (let i = 0; i < out.length; i++) if (out[i].parent >= 0) hasChild[out[i].parent] = true;
-    for (let i = 0; i < out.length; i++) {
-      const n = out[i];
-      n.leaf = hasChild[n.ref] !== true;
-      const el = mapGet(byRef, n.ref);
-      n.text = clean(n.leaf ? el.textContent : ownText(el), textLen);
-    }
-    return { elements: out, dropped: dropped, hidden: hidden, total: out.length + dropped, cap: cap };
-  }
-
-  function centre(el) {
-    const r = getRect(el);
-    return { clientX: r.x + r.width / 2, clientY: r.y + r.height / 2 };
-  }
-
-  function fire(el, type, Ctor, init) {
-    dispatch(el, new Ctor(type, assign({ bubbles: true, cancelable: true, composed: true, view: window }, init || {})));
-  }
-
-  function focus(el) {
-    if (isPrototypeOf(HTMLElementProto, el)) htmlFocus(el); else if (el.focus) el.focus();
-  }
-
-  function click(el) {
-    const at = centre(el);
-    fire(el, 'pointerdown', PointerEventCtor, at);
-    fire(el, 'mousedown', MouseEventCtor, at);
-    focus(el);
-    fire(el, 'pointerup', PointerEventCtor, at);
-    fire(el, 'mouseup', MouseEventCtor, at);
-    // HTMLElement.click() runs activation behaviour (checkboxes, labels, links).
-    if (isPrototypeOf(HTMLElementProto, el)) htmlClick(el); else fire(el, 'click', MouseEventCtor, at);
-  }
-
-  const TEXTUAL = lookup(['text', 'password', 'email', 'search', 'tel', 'url', 'number', 'date', 'time', 'datetime-local', 'month', 'week']);
-
-  function typeInto(el, text) {
-    focus(el);
-    const tag = el.tagName;
-    if (tag === 'SELECT') {
-      const want = strLower(clean(text, 1000));
-      const options = el.options;
-      for (let i = 0; i < options.length; i++) {
-        const o = options[i];
-        if (strLower(clean(o.textContent, 1000)) === want || strLower(o.value) === want) { el.value = o.value; break; }
-      }
-      fire(el, 'input', EventCtor); fire(el, 'change', EventCtor);
-      return true;
-    }
-    const textual = tag === 'TEXTAREA' || (tag === 'INPUT' && TEXTUAL[strLower(el.type || 'text')] === true);
-    const editable = textual && !el.readOnly && !el.disabled;
-    if (!editable && !el.isContentEditable) return false;
-    // Replace the content, one character at a time so key handlers see it.
-    if (el.isContentEditable) el.textContent = ''; else el.value = '';
-    fire(el, 'input', InputEventCtor, { inputType: 'deleteContentBackward' });
-    const chars = toStr(text);
-    for (let i = 0; i < chars.length; i++) {
-      // One character is one code point: keep surrogate pairs together.
-      const code = strCharCode(chars, i);
-      const ch = code >= 0xd800 && code < 0xdc00 && i + 1 < chars.length ? strSlice(chars, i, ++i + 1) : chars[i];
-      fire(el, 'keydown', KeyboardEventCtor, { key: ch });
-      if (el.isContentEditable) el.textContent += ch; else el.value += ch;
-      fire(el, 'input', InputEventCtor, { data: ch, inputType: 'insertText' });
-      fire(el, 'keyup', KeyboardEventCtor, { key: ch });
-    }
-    fire(el, 'change', EventCtor);
-    return true;
-  }
-
-  /** Perform {kind, ref, text}; returns null or the reason it was invalid. */
-  function perform(action) {
-    const el = mapGet(byRef, action.ref);
-    if (!el) return 'no element with ref ' + action.ref;
-    if (!el.isConnected) return 'element ' + action.ref + ' is no longer in the page';
-    if (!isVisible(el)) return 'element ' + action.ref + ' is not visible';
-    if (action.kind === 'click') { click(el); return null; }
-    if (action.kind === 'type') return typeInto(el, action.text) ? null : 'element ' + action.ref + ' (' + strLower(el.tagName) + ') does not take text';
-    return 'unknown action kind ' + stringify(action.kind);
-  }
+  // @include actions.js
 
   /** The page runtime's status, copied into plain data of the expected types. */
   function taskStatus() {
@@ -420,39 +204,7 @@
     return assign(observe(opts), { actions: n });
   }
 
-  const SNAPSHOT_KEYS = ['ref', 'visible', 'bbox', 'value', 'checked', 'selected', 'focused', 'acted'];
-
-  /**
-   * The page as HTML with live state written into attributes, so a static
-   * parser can rebuild the same tree (values, visibility and boxes cannot be
-   * read from markup alone).
-   */
-  function snapshot(opts) {
-    const tree = extract(assign({}, opts || {}, { include_hidden: true, cap: 100000 }));
-    const marked = [];
-    const els = tree.elements;
-    for (let i = 0; i < els.length; i++) {
-      const n = els[i];
-      const el = mapGet(byRef, n.ref);
-      const b = n.bbox;
-      const bbox = [];
-      for (let j = 0; j < b.length; j++) bbox[j] = round(b[j] * 100) / 100;
-      const attrs = {
-        'data-qweb-ref': toStr(n.ref), 'data-qweb-visible': n.visible ? '1' : '0',
-        'data-qweb-bbox': bbox[0] + ',' + bbox[1] + ',' + bbox[2] + ',' + bbox[3],
-        'data-qweb-value': n.value, 'data-qweb-checked': n.checked ? '1' : '0',
-        'data-qweb-selected': n.selected ? '1' : '0', 'data-qweb-focused': n.focused ? '1' : '0',
-        'data-qweb-acted': n.acted ? '1' : '0',
-      };
-      for (const k in attrs) if (hasOwn(attrs, k)) setAttr(el, k, attrs[k]);
-      marked[marked.length] = el;
-    }
-    const html = '<!DOCTYPE html>\n' + document.documentElement.outerHTML;
-    for (let i = 0; i < marked.length; i++) {
-      for (let j = 0; j < SNAPSHOT_KEYS.length; j++) removeAttr(marked[i], 'data-qweb-' + SNAPSHOT_KEYS[j]);
-    }
-    return html;
-  }
+  // @include snapshot.js
 
   const METHODS = {
     __proto__: null,
@@ -493,4 +245,4 @@
     rootElement: rootElement,
   });
   defineProperty(window, '__qweb', { value: api, writable: false, configurable: false, enumerable: false });
-})();
+})(/* browser_env.elements.driver_constants(), put in by driver_script */ QWEB_ELEMENTS);

@@ -9,7 +9,7 @@ from gymnasium.utils.env_checker import check_env
 import browser_env
 from browser_env import ActionKind, WebAction
 from browser_env.session import PageScriptError
-from trainers.rollout import OraclePolicy, RandomPolicy, run_episodes
+from trainers.evaluation.rollout import OraclePolicy, RandomPolicy, run_episodes
 
 pytestmark = pytest.mark.browser
 TASKS = sorted(browser_env.bundled_tasks())

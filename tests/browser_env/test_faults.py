@@ -7,7 +7,7 @@ import pytest
 import browser_env
 from browser_env import ActionKind, WebAction
 from browser_env.session import PageTimeoutError, browser_launches, browser_processes, kill_browser
-from trainers.rollout import OraclePolicy, run_episodes
+from trainers.evaluation.rollout import OraclePolicy, run_episodes
 
 pytestmark = pytest.mark.browser
 

@@ -16,7 +16,7 @@ import pytest
 from browser_env.env import WebEnv
 from browser_env.forms import FormSpecError, form_task, load_form_spec
 from browser_env.session import PageScriptError
-from trainers.rollout import OraclePolicy, RandomPolicy, run_episodes
+from trainers.evaluation.rollout import OraclePolicy, RandomPolicy, run_episodes
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "forms"
 
@@ -275,7 +275,7 @@ def test_cli_refuses_a_bad_spec_in_one_line_before_the_browser(form_dir):
     (form_dir / "bad.json").write_text(json.dumps(spec))
     # No browser can start: a spec error must come first.
     env = {**os.environ, "QWEB_CHROMIUM": str(form_dir / "no-such-chromium")}
-    out = subprocess.run([sys.executable, "-m", "trainers.cli", "eval", "--form", str(form_dir / "contact.html"),
+    out = subprocess.run([sys.executable, "-m", "trainers.cli.main", "eval", "--form", str(form_dir / "contact.html"),
                           "--spec", str(form_dir / "bad.json"), "--policy", "oracle", "--json"],
                          capture_output=True, text=True, timeout=120, env=env)
     assert out.returncode == 2, out.stderr

@@ -11,7 +11,7 @@ from browser_env import ActionKind, WebAction
 from browser_env.env import WebEnv
 from browser_env.forms import form_task
 from browser_env.session import PageScriptError
-from trainers.rollout import OraclePolicy, run_episodes
+from trainers.evaluation.rollout import OraclePolicy, run_episodes
 
 pytestmark = pytest.mark.browser
 

@@ -12,7 +12,7 @@ miniwob = pytest.importorskip("miniwob")
 import browser_env  # noqa: E402 - after the skip
 from browser_env import official  # noqa: E402
 from browser_env.tasks import UnknownTaskError, all_tasks, get_task  # noqa: E402
-from trainers.rollout import RandomPolicy  # noqa: E402
+from trainers.evaluation.rollout import RandomPolicy  # noqa: E402
 
 TASKS = sorted(official.official_tasks())
 REPO = Path(__file__).resolve().parents[2]

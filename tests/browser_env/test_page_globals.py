@@ -10,7 +10,7 @@ import pytest
 
 from browser_env.env import WebEnv
 from browser_env.forms import form_task
-from trainers.rollout import OraclePolicy, run_episodes
+from trainers.evaluation.rollout import OraclePolicy, run_episodes
 
 pytestmark = pytest.mark.browser
 

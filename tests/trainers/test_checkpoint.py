@@ -52,6 +52,31 @@ def test_round_trip_gives_identical_q_values(tmp_path, fake_obs):
     assert not (tmp_path / "checkpoint.pt.tmp").exists()  # written atomically
 
 
+@pytest.mark.parametrize("interrupt", [KeyboardInterrupt, OSError])
+def test_a_save_interrupted_mid_write_leaves_the_old_checkpoint_and_no_temp_file(tmp_path, fake_obs, monkeypatch,
+                                                                                interrupt):
+    """Ctrl-C or a full disk half-way through writing: the checkpoint there before still loads, unchanged."""
+    from trainers.run import integrity
+
+    path, _, _ = make(tmp_path, fake_obs)
+    before = path.read_bytes()
+    real_save = torch.save
+
+    def half_then_fail(obj, f):  # writes a real partial archive, then stops
+        real_save(obj, f)
+        with open(f, "r+b") as fh:
+            fh.truncate(len(before) // 2)
+        raise interrupt("stopped mid-write")
+
+    monkeypatch.setattr(integrity.torch, "save", half_then_fail)
+    newer = dataclasses.replace(load_checkpoint(path), counters={"global_step": 99, "episodes": 9})
+    with pytest.raises(interrupt):
+        save_checkpoint(path, newer)
+    assert path.read_bytes() == before
+    assert load_checkpoint(path).counters == {"global_step": 5, "episodes": 2}
+    assert list(tmp_path.iterdir()) == [path]  # the half-written temp file went too
+
+
 def test_checkpoint_policy_acts(tmp_path, fake_obs):
     path, _, _ = make(tmp_path, fake_obs)
     policy = make_checkpoint_policy(path)

@@ -62,10 +62,14 @@ def test_a_value_out_of_range_is_refused_in_one_line_before_anything_starts(tmp_
     monkeypatch.setenv("QWEB_CHROMIUM", "/no/such/chromium")
     out = tmp_path / "out"
     argv = [a.format(out=out) for a in command] + [flag, value]
-    if command[0] == "train" and flag not in ("--steps", "--seed"):
-        # qweb train takes hyper-parameters as preset keys: the same value, as --set TABLE.KEY=VALUE
+    if (command[0] == "train" and flag not in ("--steps", "--seed")) or (
+            command[0] == "train-inet" and flag not in ("--steps", "--seed", "--pool", "--eval-pool", "--element-cap")):
+        # qweb train and train-inet take hyper-parameters as config keys: the same value, as --set TABLE.KEY=VALUE
         rest, sets = sets_from_flags([flag, value])
-        assert not rest, flag
+        if command[0] == "train-inet" and (rest or sets[0].startswith("run.")):
+            sets = [f"model.{flag[2:].replace('-', '_')}={value}"]  # an INETConfig field (key_tokens)
+        else:
+            assert not rest, flag
         argv = [*argv[:-2], "--set", sets[0]]
         flag = sets[0].split("=")[0].split(".")[1].replace("_", "-")
         flag = f"--{flag}"

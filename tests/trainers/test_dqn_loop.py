@@ -35,7 +35,7 @@ def test_learns_far_beyond_random(tmp_path):
     env = gymnasium.make("qweb/fake-form-v0")
     random_rate = run_episodes(env, RandomPolicy(), 50, EVAL_SEED_BASE)["success_rate"]
     assert random_rate < 0.2
-    assert result.eval["success_rate"] >= random_rate + 0.5  # measured: 1.0 with seeds 0, 1 and 2
+    assert result.eval["success_rate"] >= 0.95  # measured: 1.0 with seeds 0, 1 and 2; a broken learner stays near random
     lines = read_metrics(tmp_path / "metrics.jsonl")
     keys = set().union(*lines)
     assert {"rollout/success_rate", "rollout/ep_reward", "losses/td_loss", "time/env_seconds",

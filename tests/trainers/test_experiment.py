@@ -31,7 +31,14 @@ def test_train_continue_evaluate_and_read(tmp_path):
     reached = log.first_reaching(0.0)
     assert reached is not None and reached["step"] == 30  # the first piece's final evaluation
     ev = evaluate_greedy(env_id("click-test"), out / "checkpoint.pt", 4, 10_000_000)
-    assert ev["episodes"] == 4 and 0.0 <= ev["success_rate"] <= 1.0 and "per_episode" not in ev
+    assert ev["episodes"] == 4 and "per_episode" not in ev
+    rows = evaluate_greedy(env_id("click-test"), out / "checkpoint.pt", 4, 10_000_000, per_episode=True)["per_episode"]
+    assert [r["seed"] for r in rows] == list(range(10_000_000, 10_000_004))  # the episodes asked for, in order
+    assert ev["success_rate"] == sum(r["success"] for r in rows) / 4  # the rate recounts from its rows
+    cli = subprocess.run([sys.executable, "-m", "trainers.cli.main", "eval", "--task", "click-test", "--policy",
+                          str(out / "checkpoint.pt"), "--episodes", "4", "--seed", "10000000", "--json"],
+                         capture_output=True, text=True, timeout=300)
+    assert cli.returncode == 0 and json.loads(cli.stdout)["success_rate"] == ev["success_rate"]  # qweb eval agrees
     # benchmarks/failures.py sorts the failed episodes of the same evaluation by how they failed
     script = Path(__file__).resolve().parents[2] / "benchmarks" / "failures.py"
     done = subprocess.run([sys.executable, str(script), "--policy", str(out / "checkpoint.pt"), "--task", "click-test",

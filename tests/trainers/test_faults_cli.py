@@ -17,6 +17,8 @@ from trainers.run.checkpoint import load_checkpoint
 pytestmark = pytest.mark.browser
 TRAIN = [sys.executable, "-m", "trainers.cli.main", "train", "--task", "click-test", "--no-progress",
          "--set", "dqn.checkpoint_interval=50", "--set", "dqn.eval_interval=100000", "--set", "dqn.learning_starts=20"]
+RESUME_VERBOSE = [sys.executable, "-m", "trainers.cli.main", "-v", "train", "--no-progress"]
+"""A resume takes every option from its checkpoint; ``-v`` logs the step it resumed at."""
 
 
 
@@ -25,28 +27,28 @@ def test_sigkill_at_a_random_moment_then_resume(tmp_path):
     proc = subprocess.Popen([*TRAIN, "--steps", "100000", "--out", str(out)], stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, start_new_session=True)
     try:
-        deadline = time.time() + 120
         while not (out / "checkpoint.pt").exists():
-            assert proc.poll() is None, proc.stderr.read().decode()
-            assert time.time() < deadline, "no checkpoint written within 120 s"
+            assert proc.poll() is None, proc.stderr.read().decode()  # a run that died without a checkpoint
             time.sleep(0.2)
         time.sleep(random.uniform(0.5, 3.0))  # somewhere mid-run, maybe mid-write
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
         proc.stderr.close()
-    assert not list(out.glob("*.tmp")) or (out / "checkpoint.pt").exists()
-    before = load_checkpoint(out / "checkpoint.pt")  # never half-written
+    before = load_checkpoint(out / "checkpoint.pt")  # never half-written: it loads, digest and all
     steps_before = before.counters["global_step"]
-    target = 400
-    r = subprocess.run([*TRAIN, "--steps", str(target), "--out", str(out), "--resume"],
+    assert steps_before > 0
+    target = steps_before + 200
+    r = subprocess.run([*RESUME_VERBOSE, "--steps", str(target), "--out", str(out), "--resume"],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
+    # The resume started where the kill left the checkpoint, not at zero and not at a later save.
+    assert f"resumed {out} at step {steps_before}, episode {before.counters['episodes']}" in r.stderr, r.stderr
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["global_step"] >= target
+    assert summary["global_step"] == target
     steps = [json.loads(line)["global_step"] for line in (out / "metrics.jsonl").read_text().splitlines()]
     assert steps == sorted(steps), "metrics.jsonl must continue, not restart"
-    assert 0 < steps_before <= summary["global_step"]
+    assert steps[-1] == target
 
 
 @pytest.mark.parametrize("where", ["file", "nested-under-file"])
@@ -96,12 +98,11 @@ def test_browser_killed_during_training_is_relaunched_and_training_finishes(tmp_
     proc = subprocess.Popen([*TRAIN, "--steps", "400", "--out", str(out)], stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
-        deadline = time.time() + 120
         while True:
             metrics = out / "metrics.jsonl"
             if metrics.exists() and any(json.loads(x)["global_step"] >= 100 for x in metrics.read_text().splitlines()):
                 break
-            assert proc.poll() is None and time.time() < deadline
+            assert proc.poll() is None  # a run that ended before step 100
             time.sleep(0.2)
         victims = _chromium_under(proc.pid)
         assert victims, "could not find the trainer's Chromium"
@@ -126,10 +127,8 @@ def test_a_second_run_into_a_running_runs_folder_is_refused_and_a_killed_runs_lo
                               "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                              start_new_session=True)
     try:
-        deadline = time.time() + 120
         while not (out / "metrics.jsonl").exists() or not (out / "metrics.jsonl").read_text():
-            assert first.poll() is None, first.stderr.read().decode()
-            assert time.time() < deadline, "no metrics written within 120 s"
+            assert first.poll() is None, first.stderr.read().decode()  # a run that died before its first metrics
             time.sleep(0.2)
         for extra in ([], ["--overwrite"]):  # a new run there, or one replacing it: both would mix two runs
             r = subprocess.run([*TRAIN, "--steps", "10", "--out", str(out), *extra], capture_output=True, text=True,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 import torch
 
-from trainers.dqn.trainer import NStepAccumulator
+from trainers.dqn.learner import NStepAccumulator
 
 
 def test_nstep_sums_discounted_rewards_and_flushes_at_episode_end() -> None:

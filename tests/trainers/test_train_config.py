@@ -1,30 +1,14 @@
-"""The CLI generated from the config dataclasses."""
+"""The config dataclasses: documented fields, ranges, and the keys ``qweb config show`` explains."""
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 
 import pytest
 
-from trainers.run.config import (
-    CurriculumConfig,
-    DQNConfig,
-    RewardConfig,
-    add_config_arguments,
-    config_from_args,
-    config_from_dict,
-    field_docs,
-)
+from trainers.run.config import CurriculumConfig, DQNConfig, RewardConfig, config_from_dict, describe_field, field_docs
 
 CONFIGS = (DQNConfig, RewardConfig, CurriculumConfig)
-
-
-def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser()
-    for cls in CONFIGS:
-        add_config_arguments(p, cls)
-    return p
 
 
 @pytest.mark.parametrize("cls", CONFIGS)
@@ -33,34 +17,6 @@ def test_every_field_has_a_one_line_docstring(cls):
     for f in dataclasses.fields(cls):
         assert docs.get(f.name), f"{cls.__name__}.{f.name} has no docstring"
         assert "\n" not in docs[f.name]
-
-
-def test_defaults_round_trip():
-    args = parser().parse_args([])
-    assert [config_from_args(cls, args) for cls in CONFIGS] == [cls() for cls in CONFIGS]
-
-
-def test_options_reach_the_configs():
-    args = parser().parse_args([
-        "--learning-rate", "0.01", "--no-double-q", "--exploration", "epsilon", "--gamma", "0.9",
-        "--augment-reward", "--reward-gamma", "0.5", "--curriculum", "warm-start", "--curriculum-decay-steps", "7",
-    ])
-    dqn, reward, cur = (config_from_args(cls, args) for cls in CONFIGS)
-    assert (dqn.learning_rate, dqn.double_q, dqn.exploration, dqn.gamma) == (0.01, False, "epsilon", 0.9)
-    assert reward == RewardConfig(augment=True, gamma=0.5)
-    assert cur == CurriculumConfig(kind="warm-start", decay_steps=7)
-
-
-def test_choices_are_enforced(capsys):
-    with pytest.raises(SystemExit):
-        parser().parse_args(["--curriculum", "sometimes"])
-    assert "invalid choice" in capsys.readouterr().err
-
-
-def test_help_carries_the_docstrings():
-    text = parser().format_help()
-    assert "Polyak coefficient of the target sync" in text
-    assert "--augment-reward" in text and "--curriculum-initial-p" in text
 
 
 def test_from_dict_refuses_unknown_fields():
@@ -92,6 +48,16 @@ def test_every_numeric_field_carries_its_range(cls):
             assert {"ge", "gt", "le"} & set(f.metadata), f"{cls.__name__}.{f.name} has no range"
 
 
-def test_help_shows_the_ranges():
-    text = " ".join(parser().format_help().split())
-    assert "(default: 1; at least 1)" in text and "(default: 0.9; within [0, 1])" in text
+def test_config_show_explains_every_key_with_its_range(capsys):
+    """``qweb config show`` prints each key with its docstring and range, and what --set changed."""
+    from trainers.cli.main import main
+
+    assert main(["config", "show", "login-user/ar", "--set", "dqn.tau=0.5"]) == 0
+    out = capsys.readouterr().out
+    tau = next(line for line in out.splitlines() if line.startswith("tau = "))
+    assert tau.startswith("tau = 0.5") and "Polyak coefficient of the target sync" in tau and "(within (0, 1])" in tau
+    for cls, table in ((DQNConfig, "dqn"), (RewardConfig, "reward"), (CurriculumConfig, "curriculum")):
+        section = out.split(f"[{table}]")[1].split("\n[")[0]
+        for f in dataclasses.fields(cls):
+            line = next(x for x in section.splitlines() if x.startswith(f"{f.name} = "))
+            assert f"# {describe_field(cls, f.name)}" in line

@@ -34,8 +34,9 @@ def test_two_envs_learn_far_beyond_random(tmp_path):
     result = trainer(tmp_path, 800).run()
     env = gymnasium.make("qweb/fake-form-v0")
     random_rate = run_episodes(env, RandomPolicy(), 50, EVAL_SEED_BASE)["success_rate"]
+    assert random_rate < 0.2
     assert result.global_step == 800
-    assert result.eval["success_rate"] >= random_rate + 0.5
+    assert result.eval["success_rate"] >= 0.9  # a learner that is broken stays near random_rate
 
 
 def test_two_envs_resume_matches_an_uninterrupted_run(tmp_path, monkeypatch):
@@ -91,7 +92,8 @@ def test_curricula_run_with_two_envs(tmp_path, kind):
     key = "curriculum/p" if kind == "warm-start" else "curriculum/k_frac"
     levels = [line[key] for line in lines]
     assert levels[0] > 0 and levels[-1] == (0.0 if kind == "warm-start" else 1.0)
-    assert lines[-1]["replay/size"] <= 120 and lines[-1]["global_step"] == 120
+    # One-step transitions: every counted step is stored (idle envs' steps are not counted), as with one env.
+    assert lines[-1]["replay/size"] == 120 and lines[-1]["global_step"] == 120
 
 
 def test_num_envs_is_part_of_the_config_a_resume_checks(tmp_path):

@@ -6,6 +6,7 @@ import argparse
 import dataclasses
 import json
 
+from trainers.run.config import describe_field
 from trainers.run.spec import fresh_spec
 
 HELP = "show a preset's resolved config"
@@ -22,7 +23,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Print a preset resolved (``extends`` merged, ``--set`` applied), every key with its value."""
+    """Print a preset resolved (``extends`` merged, ``--set`` applied), every key with its value and meaning."""
     spec = fresh_spec(preset=args.preset, sets=tuple(args.sets))
     print(f"# preset {args.preset}" + (f" with --set {' '.join(args.sets)}" if args.sets else ""))
     print("# every key can be changed with qweb train --set TABLE.KEY=VALUE")
@@ -32,6 +33,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"init_from = {json.dumps(spec.init_from)}")
     for table, cfg in spec.configs.items():
         print(f"\n[{table}]")
-        for key, value in dataclasses.asdict(cfg).items():
-            print(f"{key} = {json.dumps(value)}")
+        rows = [(f"{key} = {json.dumps(value)}", describe_field(type(cfg), key))
+                for key, value in dataclasses.asdict(cfg).items()]
+        width = max(len(line) for line, _ in rows)
+        for line, doc in rows:
+            print(f"{line:{width}}  # {doc}" if doc else line)
     return 0

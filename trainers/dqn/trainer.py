@@ -40,6 +40,7 @@ Choices worth knowing:
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 from pathlib import Path
@@ -49,34 +50,26 @@ import gymnasium
 import torch
 from tqdm import tqdm
 
-from agent import (
-    NoopMemory,
-    QWeb,
-    QWebConfig,
-    Vocabulary,
-    collate,
-    encode_observation,
-    page_key,
-)
+from agent import QWeb, QWebConfig, Vocabulary, collate, encode_observation
 from browser_env import env_id
-from browser_env.rewards import potential_reward
 from trainers.dqn.collect import IDLE_ACTION, SingleEnv, VectorEnvs, make_training_envs
 from trainers.dqn.episode import Episode, TrainResult
-from trainers.dqn.learner import NStepAccumulator, behaviour_actions, set_learning_rate, sync_target, td_update
+from trainers.dqn.episodes import TrainingEpisodes
+from trainers.dqn.learner import Learner, behaviour_actions, qweb_td_loss
 from trainers.dqn.replay import ReplayBuffer
-from trainers.dqn.schedules import check_curriculum, curriculum_options, exploration_eps, learning_rate, resolve_schedules
+from trainers.dqn.schedules import check_curriculum, exploration_eps, learning_rate, legacy_dqn_config, resolve_schedules
 from trainers.evaluation.policy import GreedyPolicy
 from trainers.evaluation.rollout import run_episodes
-from trainers.run.checkpoint import CheckpointError, init_weights
+from trainers.run.checkpoint import Checkpoint, CheckpointError, check_compatible, init_weights
 from trainers.run.config import CurriculumConfig, DQNConfig, RewardConfig
-from trainers.run.folder import RunFolder
+from trainers.run.folder import BEST_NAME, RunFolder
 from trainers.run.metrics import EpisodeWindow, MetricsWriter, Timers
-from trainers.run.seeding import EVAL_SEED_BASE, seed_everything, train_seed
+from trainers.run.seeding import EVAL_SEED_BASE, capture_rng, restore_rng, seed_everything, train_seed
 
 logger = logging.getLogger(__name__)
 
 
-class Trainer(RunFolder):
+class Trainer:
     """One training run in a run folder; ``run()`` trains to ``total_steps``.
 
     Args:
@@ -126,23 +119,16 @@ class Trainer(RunFolder):
         self.env_kwargs = dict(env_kwargs or {})
         if dqn.num_envs < 1:
             raise ValueError(f"num_envs must be at least 1, got {dqn.num_envs}")
-        self.out = Path(out_dir)
-        self.out.mkdir(parents=True, exist_ok=True)
+        self.folder = RunFolder(out_dir)
+        self.out = self.folder.out
         # Measured on 2 cores: a batch-64 update takes ~10x longer with 2 threads than with 1
         # (the threads fight each other and Chromium), so the default is 1.
         torch.set_num_threads(dqn.torch_threads)
         self.gen, self.np_rng = seed_everything(dqn.seed)
         self.vocab = Vocabulary(max_size=model_config.vocab_size, min_count=model_config.min_word_count)
-        self.model = QWeb(model_config)
-        self.target = QWeb(model_config)
-        self.target.load_state_dict(self.model.state_dict())
-        self.target.requires_grad_(False)
-        # The fused kernel: one pass over each tensor instead of ~10 (measured on 2 cores: 0.7 ms
-        # a step instead of 6-8 ms, most of it the 20000-row embedding table). A checkpoint
-        # written before keeps the implementation it was saved with (Adam.load_state_dict).
-        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=dqn.learning_rate, fused=True)
-        self.rb = ReplayBuffer(dqn.buffer_size, seed=dqn.seed)
-        self.global_step = self.episodes = self.updates = 0
+        # A checkpoint written before the fused Adam keeps the implementation it was saved with.
+        self.learner = Learner(QWeb(model_config), QWeb(model_config), self.dqn, qweb_td_loss)
+        self.global_step = self.episodes = 0
         self.timers = Timers()
         self.elapsed_before = 0.0
         self.last_eval: dict[str, Any] = {}
@@ -159,7 +145,120 @@ class Trainer(RunFolder):
         elif init_from:
             self.vocab = Vocabulary.from_dict(init_weights(self.model, init_from))
             self.target.load_state_dict(self.model.state_dict())
-        self.metrics = MetricsWriter(self.out / "metrics.jsonl", resume_step=self.global_step if resume else None)
+        self.metrics = MetricsWriter(self.folder.metrics_path, resume_step=self.global_step if resume else None)
+        self.collector = TrainingEpisodes(self.dqn, reward, curriculum, self.np_rng, self.encode, self.timers, self.out)
+
+    @property
+    def model(self) -> QWeb:
+        """The online network."""
+        return self.learner.model
+
+    @property
+    def target(self) -> QWeb:
+        """The target network."""
+        return self.learner.target
+
+    @property
+    def optimizer(self) -> torch.optim.Optimizer:
+        """Adam over the online network."""
+        return self.learner.optimizer
+
+    @property
+    def rb(self) -> ReplayBuffer:
+        """The replay buffer."""
+        return self.learner.rb
+
+    @property
+    def updates(self) -> int:
+        """Gradient steps taken so far."""
+        return self.learner.updates
+
+    # ------------------------------------------------------ run-folder state --
+    def _config_objects(self) -> dict[str, Any]:
+        """The run's frozen config dataclasses, by the name a checkpoint stores each under."""
+        return {"model": self.model_config, "dqn": self.dqn, "reward": self.reward, "curriculum": self.curriculum}
+
+    def configs(self) -> dict[str, dict[str, Any]]:
+        """All configs as dicts, by name (saved in every checkpoint)."""
+        return {name: dataclasses.asdict(c) for name, c in self._config_objects().items()}
+
+    def save(self) -> None:
+        """Write the replay and checkpoint.pt (``RunFolder.save``), then the learning curve."""
+        self.folder.save(self._checkpoint(), self.rb)
+        self.plot()
+
+    def _checkpoint(self, **extra: Any) -> Checkpoint:
+        """The run's state now, as a checkpoint (``extra`` added to its plain values)."""
+        return Checkpoint(
+            task=self.task, **self.learner.state(), vocab=self.vocab.to_dict(), configs=self.configs(),
+            counters={"global_step": self.global_step, "episodes": self.episodes, "updates": self.updates},
+            rng=capture_rng(self.gen, self.np_rng),
+            extra={
+                "replay_pos": self.rb.pos, "replay_len": len(self.rb), "elapsed_seconds": self.elapsed(),
+                "timers": dict(self.timers.seconds), "total_steps": self.total_steps,
+                "run": {**self.run_info, "steps": self.total_steps} if self.run_info else {},
+                "window": self.window.state(),
+                # One env: the episode the run stopped inside, replayed on resume (Trainer.resume_running).
+                "running": [e.replay_state() if e is not None else None for e in self._episodes]
+                if self.dqn.num_envs == 1 else [],
+                **({"init_from": self.init_from} if self.init_from else {}),
+                **extra,
+            },
+        )
+
+    def selection_score(self) -> tuple[float, float]:
+        """What ranks the last evaluation for ``best.pt``: (success rate, mean reward)."""
+        return float(self.last_eval["success_rate"]), float(self.last_eval["mean_reward"])
+
+    def keep_best(self) -> bool:
+        """Write best.pt when the last evaluation scores at least as well as every one before.
+
+        The periodic evaluation runs on the validation block (``trainers.run.seeding``), never
+        the test block, so choosing a checkpoint by it leaves the test unseen. Ties go to the
+        later policy (trained longer). Returns whether best.pt was written.
+        """
+        score = self.selection_score()
+        if self.best_score is not None and score < self.best_score:
+            return False
+        self.best_score = score
+        with self.timers.time("checkpoint"):
+            self.folder.save_best(self._checkpoint(best_score=list(score)))
+        logger.info("step %d: %s (score %s)", self.global_step, BEST_NAME, score)
+        return True
+
+    def _restore(self) -> None:
+        ckpt = self.folder.load()
+        ckpt.configs["dqn"] = saved = legacy_dqn_config(ckpt.configs.get("dqn", {}), ckpt.extra)
+        # A caller that leaves a schedule to be planned (0) takes the plan the run was saved with.
+        if self.dqn.exploration_steps == 0:
+            self.dqn = dataclasses.replace(self.dqn, exploration_steps=saved.get("exploration_steps", 0))
+        if self.dqn.final_learning_rate > 0 and self.dqn.lr_decay_steps == 0:
+            self.dqn = dataclasses.replace(self.dqn, lr_decay_steps=saved.get("lr_decay_steps", 0))
+        self.learner.dqn = self.dqn
+        defaults = {name: dataclasses.asdict(type(c)()) for name, c in self._config_objects().items()}
+        check_compatible(ckpt, task=self.task, configs=self.configs(), defaults=defaults)
+        self.folder.load_replay(self.rb, ckpt)
+        self.vocab = Vocabulary.from_dict(ckpt.vocab)
+        self.learner.load(ckpt.model, ckpt.target, ckpt.optimizer)
+        restore_rng(ckpt.rng, self.gen, self.np_rng)
+        self.global_step, self.episodes = ckpt.counters["global_step"], ckpt.counters["episodes"]
+        self.learner.updates = ckpt.counters.get("updates", 0)
+        self.elapsed_before = float(ckpt.extra.get("elapsed_seconds", 0.0))
+        self.timers = Timers(ckpt.extra.get("timers"))
+        self.init_from = ckpt.extra.get("init_from")
+        self.run_info = self.run_info or ckpt.extra.get("run") or {}
+        self.window.load(ckpt.extra.get("window") or {})
+        self.running_at_save = list(ckpt.extra.get("running") or [])
+        self.best_score = self.folder.best_score()
+        logger.info("resumed %s at step %d, episode %d", self.out, self.global_step, self.episodes)
+
+    def elapsed(self) -> float:
+        """Wall-clock seconds of the run, including before a resume."""
+        return self.elapsed_before + time.perf_counter() - self._t0
+
+    def plot(self) -> None:
+        """Redraw learning_curve.png from metrics.jsonl."""
+        self.folder.plot(f"{self.task}: {self.curriculum.kind} curriculum, augment={self.reward.augment}")
 
     # ---------------------------------------------------------------- pieces --
     def encode(self, obs: dict, grow: bool = True) -> Any:
@@ -170,112 +269,6 @@ class Trainer(RunFolder):
     def make_envs(self) -> SingleEnv | VectorEnvs:
         """The training env(s): ``gymnasium.make``, or ``gymnasium.make_vec`` for ``num_envs`` > 1."""
         return make_training_envs(env_id(self.task), self.dqn.num_envs, self.env_kwargs)
-
-    def _read_goal(self, goal: list[dict]) -> None:
-        """Learn the task's goal shape from an episode's ``info["goal"]`` (goal simulation draws from it)."""
-        self.n_goal = len(goal)
-        # A page whose goal items leave out its submit (book-flight-form's Search) has one more
-        # element to draw sub-goals from: its own end (trainers.dqn.schedules.curriculum_options).
-        self.goal_end = not any(g.get("terminal") for g in goal)
-
-    def _curriculum_plan(self) -> tuple[dict, float]:
-        """Reset options and level of the next training episode (trainers.dqn.schedules.curriculum_options)."""
-        return curriculum_options(self.curriculum, self.global_step, self.n_goal, self.np_rng, end=self.goal_end)
-
-    def start_episodes(self, envs: SingleEnv | VectorEnvs, episodes: list[Episode | None], which: list[int]) -> None:
-        """Start the next training episodes in envs ``which`` (in order) with the curriculum's options.
-
-        Episode ``i`` (started ``i``-th) gets the page seed ``train_seed(seed, i)``; the episodes
-        running elsewhere were started before, so ``i`` counts them on top of those finished.
-        """
-        first = self.episodes + sum(e is not None for e in episodes)
-        seeds = {env: train_seed(self.dqn.seed, first + k) for k, env in enumerate(which)}
-        plans = {env: self._curriculum_plan() for env in which}
-        started = self._reset_grouped(envs, plans, seeds)
-        for env in which:
-            obs, info = started[env]
-            if self.curriculum.kind == "goal-sim" and len(info["goal"]) != self.n_goal:
-                # This episode has another number of goal items: redraw the subset for it.
-                self._read_goal(info["goal"])
-                plans[env] = self._curriculum_plan()
-                obs, info = self._reset_grouped(envs, {env: plans[env]}, seeds)[env]
-            episodes[env] = Episode(enc=self.encode(obs), potential=float(info["potential"]), level=plans[env][1],
-                                    nstep=NStepAccumulator(self.dqn.n_steps, self.dqn.gamma),
-                                    noops=self._noop_memory(), key=page_key(obs), seed=seeds[env],
-                                    options=plans[env][0])
-
-    def advance(self, ep: Episode, row: torch.Tensor, result: tuple, replay: bool = False) -> tuple[bool, list]:
-        """Take one env step's result into its episode; returns (episode over, transitions ready to store).
-
-        The step limit is a terminal failure (the env says terminated); truncated is a crash or
-        a watchdog kill, whose next state is no state of the task: the episode's waiting
-        transitions are dropped, never stored as a failure.
-        """
-        next_obs, reward, terminated, truncated, info = result
-        done = terminated or truncated
-        learn_reward = float(reward)
-        if self.reward.augment:  # section 4.2
-            learn_reward += potential_reward(ep.potential, float(info["potential"]), self.reward.gamma)
-        ep.potential = float(info["potential"])
-        if ep.noops is not None and not done:
-            ep.noops.acted(ep.key, row.tolist())
-            ep.key = page_key(next_obs)
-            ep.noops.observe(ep.key)
-        next_enc = ep.enc if done else self.encode(next_obs, grow=not replay)
-        ready: list = []
-        if truncated and not terminated:
-            ep.nstep.pending.clear()
-        else:
-            ready = ep.nstep.add(ep.enc, row, learn_reward, next_enc, terminated)
-        ep.enc = next_enc
-        ep.reward += float(reward)
-        ep.length += 1
-        ep.actions.append([int(x) for x in row.tolist()])
-        return done, ready
-
-    def resume_running(self, envs: SingleEnv | VectorEnvs, episodes: list[Episode | None]) -> None:
-        """Bring back the episode a stopped one-env run was inside (``running`` in its checkpoint).
-
-        Same seed and same actions give the same pages (the env's contract), so the episode is
-        reset and its actions replayed, through :meth:`advance` as when they were taken; what
-        they stored then is in the replay already, and what waited for its n-step return waits
-        again. The run then goes on as the uninterrupted one does (the vocabulary, saved after
-        those steps, is not counted again; a waiting step's encoding can differ only where a word
-        reached ``min_word_count`` later in the same episode).
-        """
-        for i, saved in enumerate(self.running_at_save):
-            if saved is None or i >= len(episodes):
-                continue
-            (obs, info), = envs.reset([i], [int(saved["seed"])], saved["options"] or None)
-            ep = Episode(enc=self.encode(obs, grow=False), potential=float(info["potential"]), level=float(saved["level"]),
-                         nstep=NStepAccumulator(self.dqn.n_steps, self.dqn.gamma), noops=self._noop_memory(),
-                         key=page_key(obs), seed=int(saved["seed"]), options=saved["options"])
-            for action in saved["actions"]:
-                step = {"element": action[0], "kind": action[1], "field": action[2]}
-                done, _ = self.advance(ep, torch.tensor(action), envs.step([step])[0], replay=True)
-                if done:
-                    raise CheckpointError(f"{self.out}: replaying the running episode ended it early; the page "
-                                          "does not give the same steps for the same seed and actions")
-            episodes[i] = ep
-        self.running_at_save = []
-
-    def _noop_memory(self) -> NoopMemory | None:
-        """A new episode's no-op (or loop) memory, when the config asks for one."""
-        if self.dqn.avoid_loops or self.dqn.avoid_noops:
-            return NoopMemory(loops=self.dqn.avoid_loops)
-        return None
-
-    def _reset_grouped(self, envs: SingleEnv | VectorEnvs, plans: dict[int, tuple[dict, float]],
-                       seeds: dict[int, int]) -> dict[int, tuple[dict, dict]]:
-        """Reset each env of ``plans`` with its options: one reset call per distinct options."""
-        out: dict[int, tuple[dict, dict]] = {}
-        with self.timers.time("env"):
-            while len(out) < len(plans):
-                options = next(plans[i][0] for i in plans if i not in out)
-                group = [i for i in plans if i not in out and plans[i][0] == options]
-                for i, result in zip(group, envs.reset(group, [seeds[i] for i in group], options or None), strict=True):
-                    out[i] = result
-        return out
 
     def evaluate(self, env: gymnasium.Env) -> dict[str, Any]:
         """Greedy evaluation on the held-out seeds; logs ``eval/*``."""
@@ -307,15 +300,17 @@ class Trainer(RunFolder):
             every = list(range(n))
             with self.timers.time("env"):
                 probe = envs.reset(every, [train_seed(dqn.seed, self.episodes + i) for i in every], None)
-            self._read_goal(probe[0][1]["goal"])
+            self.collector.read_goal(probe[0][1]["goal"])
             check_curriculum(self.curriculum, self.task, probe[0][1]["goal"])
             next_eval = self._next_multiple(dqn.eval_interval)
             next_ckpt = self._next_multiple(dqn.checkpoint_interval)
             episodes: list[Episode | None] = [None] * n
             self._episodes = episodes  # what the last save records of the episodes still running
             if self.running_at_save:
-                self.resume_running(envs, episodes)
-            self.start_episodes(envs, episodes, [i for i in every if episodes[i] is None])
+                self.collector.resume(envs, episodes, self.running_at_save)
+                self.running_at_save = []
+            self.collector.start(envs, episodes, [i for i in every if episodes[i] is None], self.global_step,
+                                 self.episodes)
             last: dict[str, float] = {}
             while self.global_step < self.total_steps:
                 # 1. collect: one step of the behaviour policy in every running env (Algorithm 2:
@@ -340,21 +335,16 @@ class Trainer(RunFolder):
                     ep = episodes[i]
                     info = results[i][4]
                     # 2. store (as n-step transitions)
-                    done, ready = self.advance(ep, row, results[i])
+                    done, ready = self.collector.advance(ep, row, results[i])
                     for transition in ready:
                         self.rb.add(*transition)
                     self.global_step += 1
                     bar.update(1)
-                    # 3-4. sample and update
-                    if self.global_step >= dqn.learning_starts and self.global_step % dqn.train_freq == 0:
-                        with self.timers.time("update"):
-                            set_learning_rate(self.optimizer, learning_rate(dqn, self.total_steps, self.global_step))
-                            for _ in range(dqn.gradient_steps):
-                                last = td_update(self.model, self.target, self.optimizer, self.rb, dqn)
-                                self.updates += 1
-                    # 5. sync target
-                    if self.global_step % dqn.target_update_interval == 0:
-                        sync_target(self.model, self.target, dqn.tau)
+                    # 3-5. sample and update, sync target
+                    with self.timers.time("update"):
+                        losses = self.learner.after_step(self.global_step, learning_rate(dqn, self.total_steps,
+                                                                                         self.global_step))
+                    last = losses or last
                     # 6. log
                     if self.global_step % dqn.log_interval == 0:
                         self.metrics.write(self.global_step, {
@@ -390,7 +380,8 @@ class Trainer(RunFolder):
                     with self.timers.time("checkpoint"):
                         self.save()
                     next_ckpt = self._next_multiple(dqn.checkpoint_interval)
-                self.start_episodes(envs, episodes, [i for i in every if episodes[i] is None])
+                self.collector.start(envs, episodes, [i for i in every if episodes[i] is None], self.global_step,
+                                     self.episodes)
             if self.last_eval.get("global_step") != self.global_step:  # not just evaluated at an episode end
                 self.evaluate(envs.eval_env())
                 self.keep_best()

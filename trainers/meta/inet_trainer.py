@@ -3,9 +3,10 @@
 The pool of (goal, instruction) pairs is collected once in the browser
 (``trainers.meta.instruction_env.collect_pool``: training seeds of the run, and a held-out pool
 on the evaluation seeds) and saved in the run folder; training is then offline and fast.
-The learner is the DQN machinery of ``trainers.dqn.trainer``: the replay buffer, a Polyak target
-network, epsilon-greedy exploration on the same schedule, Huber TD loss and gradient
-clipping, all configured by ``DQNConfig``. Episodes are one step long, so the TD target is
+The learner is the DQN trainer's own (``trainers.dqn.learner.Learner``), and so is the run
+folder (``trainers.run.folder.RunFolder``): the replay buffer, a Polyak target network,
+epsilon-greedy exploration on the same schedule, Huber TD loss and gradient clipping, all
+configured by ``DQNConfig``. Episodes are one step long, so the TD target is
 the reward itself (``done`` is always 1) and the target network never enters it.
 
 On resume the networks, optimizer, replay, vocabulary, counters and RNGs are restored; the
@@ -30,15 +31,14 @@ from tqdm import tqdm
 from agent import Vocabulary, collate
 from agent.encoding import ATTRIBUTES
 from agent.inet import INET, INETConfig, encode_instruction_state, inet_actions, inet_composite_q, max_inet_q
-from trainers.dqn.learner import set_learning_rate
-from trainers.dqn.replay import ReplayBuffer, ReplayFormatError
+from trainers.dqn.learner import Learner
+from trainers.dqn.replay import ReplayBuffer
 from trainers.dqn.schedules import exploration_eps, learning_rate
-from trainers.dqn.trainer import sync_target
 from trainers.meta.instruction_env import InstructionEnv, InstructionSample, collect_pool, load_pool, save_pool
-from trainers.run.checkpoint import Checkpoint, CheckpointError, check_compatible, load_checkpoint, save_checkpoint
+from trainers.run.checkpoint import Checkpoint, CheckpointError, check_compatible, load_checkpoint
 from trainers.run.config import DQNConfig, config_from_dict
+from trainers.run.folder import RunFolder
 from trainers.run.metrics import EpisodeWindow, MetricsWriter, Timers
-from trainers.run.plot import plot_learning_curve
 from trainers.run.seeding import capture_rng, eval_seed, restore_rng, seed_everything, train_seed
 
 logger = logging.getLogger(__name__)
@@ -174,6 +174,17 @@ def evaluate_inet_checkpoint(policy: str, task: str, episodes: int, seed: int = 
     return {"task": task, "policy": str(policy), "trained_on": loaded.task, **result}
 
 
+def inet_td_loss(model: INET, target: INET, sample: Any, config: DQNConfig) -> tuple[torch.Tensor, torch.Tensor]:
+    """INET's Huber TD loss on a replayed batch: episodes are one step, so the target is the reward."""
+    actions = sample.actions[:, :2]  # (B, 2) element, attribute
+    q_taken = inet_composite_q(model(collate(sample.obs)), actions)  # (B,)
+    td_target = sample.rewards.clone()
+    if bool((sample.dones < 1).any()):  # never for the instruction env; kept for generality
+        with torch.no_grad():
+            td_target += config.gamma * (1 - sample.dones) * max_inet_q(target(collate(sample.next_obs)))
+    return F.smooth_l1_loss(q_taken, td_target), q_taken
+
+
 class INETTrainer:
     """One INET training run in a run folder; ``run()`` trains to ``total_steps`` one-step episodes.
 
@@ -197,17 +208,14 @@ class INETTrainer:
         self.total_steps, self.progress, self.element_cap = int(total_steps), progress, element_cap
         self.schedule_steps = self.total_steps  # the exploration schedule's run length, kept by a resume
         self.pool_size, self.eval_pool_size = int(pool), int(eval_pool)
-        self.out = Path(out_dir)
-        self.out.mkdir(parents=True, exist_ok=True)
+        self.folder = RunFolder(out_dir)
+        self.out = self.folder.out
         torch.set_num_threads(dqn.torch_threads)
         self.gen, self.np_rng = seed_everything(dqn.seed)
         self.vocab = Vocabulary(max_size=model_config.vocab_size)
-        self.model, self.target = INET(model_config), INET(model_config)
-        self.target.load_state_dict(self.model.state_dict())
-        self.target.requires_grad_(False)
-        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=dqn.learning_rate)
-        self.rb = ReplayBuffer(dqn.buffer_size, seed=dqn.seed)
-        self.global_step = self.updates = 0
+        # The DQN learner (trainers.dqn.learner), with INET's one-step loss.
+        self.learner = Learner(INET(model_config), INET(model_config), dqn, inet_td_loss, fused=False)
+        self.global_step = 0
         self.timers, self.elapsed_before, self.last_eval = Timers(), 0.0, {}
         self.pool, self.eval_samples = self._pools()
         self.keys = list(dict.fromkeys(k for s in self.pool for k, _ in s.fields))
@@ -232,6 +240,16 @@ class INETTrainer:
             out.append(samples)
         return out[0], out[1]
 
+    @property
+    def model(self) -> INET:
+        """The online network."""
+        return self.learner.model
+
+    @property
+    def rb(self) -> ReplayBuffer:
+        """The replay buffer."""
+        return self.learner.rb
+
     def configs(self) -> dict[str, dict[str, Any]]:
         """All configs as dicts, by name (saved in every checkpoint)."""
         return {"model": dataclasses.asdict(self.model_config), "dqn": dataclasses.asdict(self.dqn),
@@ -242,37 +260,28 @@ class INETTrainer:
         return Instructor(self.model, self.vocab, self.model_config, self.keys)
 
     def save(self) -> None:
-        """Write replay.pt, then checkpoint.pt, then the learning curve."""
-        self.rb.save(self.out / "replay.pt")
-        save_checkpoint(self.out / CHECKPOINT_NAME, Checkpoint(
-            task=self.task, model=self.model.state_dict(), target=self.target.state_dict(),
-            optimizer=self.optimizer.state_dict(), vocab=self.vocab.to_dict(), configs=self.configs(),
-            counters={"global_step": self.global_step, "episodes": self.global_step, "updates": self.updates},
+        """Write the replay and checkpoint.pt (``RunFolder.save``), then the learning curve."""
+        self.folder.save(Checkpoint(
+            task=self.task, **self.learner.state(), vocab=self.vocab.to_dict(), configs=self.configs(),
+            counters={"global_step": self.global_step, "episodes": self.global_step, "updates": self.learner.updates},
             rng=capture_rng(self.gen, self.np_rng),
             extra={"kind": KIND, "keys": self.keys, "replay_pos": self.rb.pos, "replay_len": len(self.rb),
                    "schedule_steps": self.schedule_steps, "total_steps": self.total_steps,
                    "elapsed_seconds": self.elapsed(), "timers": dict(self.timers.seconds), "eval": self.last_eval},
-        ))
-        plot_learning_curve(self.out / "metrics.jsonl", self.out / "learning_curve.png", f"INET on {self.task}")
+        ), self.rb)
+        self.folder.plot(f"INET on {self.task}")
 
     def _restore(self) -> None:
-        ckpt = load_checkpoint(self.out / CHECKPOINT_NAME)
+        ckpt = self.folder.load()
         if ckpt.extra.get("kind") != KIND:
             raise CheckpointError(f"{self.out}: the checkpoint there is not an INET run")
         # A field added since the checkpoint was written (dqn.exploration_steps) compares as its default.
         check_compatible(ckpt, task=self.task, configs=self.configs(), defaults={"dqn": dataclasses.asdict(DQNConfig())})
-        try:
-            from agent import EncodedObs
-
-            self.rb.load(self.out / "replay.pt", obs_cls=EncodedObs)
-        except ReplayFormatError as exc:
-            raise CheckpointError(f"cannot resume from {self.out}: {exc}") from exc
+        self.folder.load_replay(self.rb, ckpt)
         self.vocab = Vocabulary.from_dict(ckpt.vocab)
-        self.model.load_state_dict(ckpt.model)
-        self.target.load_state_dict(ckpt.target)
-        self.optimizer.load_state_dict(ckpt.optimizer)
+        self.learner.load(ckpt.model, ckpt.target, ckpt.optimizer)
         restore_rng(ckpt.rng, self.gen, self.np_rng)
-        self.global_step, self.updates = ckpt.counters["global_step"], ckpt.counters.get("updates", 0)
+        self.global_step, self.learner.updates = ckpt.counters["global_step"], ckpt.counters.get("updates", 0)
         self.elapsed_before = float(ckpt.extra.get("elapsed_seconds", 0.0))
         self.timers = Timers(ckpt.extra.get("timers"))
         self.schedule_steps = int(ckpt.extra.get("schedule_steps", self.total_steps))
@@ -281,22 +290,6 @@ class INETTrainer:
     def elapsed(self) -> float:
         """Wall-clock seconds of the run, including before a resume."""
         return self.elapsed_before + time.perf_counter() - self._t0
-
-    def td_update(self) -> dict[str, float]:
-        """One Huber TD step on a replayed batch (the target is the reward: episodes are one step)."""
-        sample = self.rb.sample(self.dqn.batch_size)
-        actions = sample.actions[:, :2]  # (B, 2) element, attribute
-        q_taken = inet_composite_q(self.model(collate(sample.obs)), actions)  # (B,)
-        target = sample.rewards.clone()
-        if bool((sample.dones < 1).any()):  # never for the instruction env; kept for generality
-            with torch.no_grad():
-                target += self.dqn.gamma * (1 - sample.dones) * max_inet_q(self.target(collate(sample.next_obs)))
-        loss = F.smooth_l1_loss(q_taken, target)
-        self.optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(self.model.parameters(), self.dqn.max_grad_norm)
-        self.optimizer.step()
-        return {"losses/td_loss": loss.item(), "losses/q_values": q_taken.mean().item()}
 
     def evaluate(self) -> dict[str, Any]:
         """Greedy instructions for the held-out goals; logs ``eval/*``."""
@@ -331,16 +324,10 @@ class INETTrainer:
                 self.global_step += 1
                 self.window.add(bool(info["success"]), reward, 1)
                 bar.update(1)
-                # 3-4. sample and update
-                if self.global_step >= dqn.learning_starts and self.global_step % dqn.train_freq == 0:
-                    with self.timers.time("update"):
-                        set_learning_rate(self.optimizer, learning_rate(dqn, self.total_steps, self.global_step))
-                        for _ in range(dqn.gradient_steps):
-                            last = self.td_update()
-                            self.updates += 1
-                # 5. sync target
-                if self.global_step % dqn.target_update_interval == 0:
-                    sync_target(self.model, self.target, dqn.tau)
+                # 3-5. sample and update, sync target
+                with self.timers.time("update"):
+                    last = self.learner.after_step(self.global_step, learning_rate(dqn, self.total_steps,
+                                                                                   self.global_step)) or last
                 # 6. log, evaluate, checkpoint
                 if self.global_step % dqn.log_interval == 0:
                     self.metrics.write(self.global_step, {

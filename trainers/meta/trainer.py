@@ -202,7 +202,7 @@ class MetaTrainer(Trainer):
     def __init__(self, task: str, inet: str | Path, model_config: Any, dqn: DQNConfig, reward: RewardConfig,
                  curriculum: CurriculumConfig, total_steps: int, out_dir: str | Path, resume: bool = False,
                  progress: bool = True, env_kwargs: dict[str, Any] | None = None,
-                 init_from: str | Path | None = None) -> None:
+                 init_from: str | Path | None = None, run_info: dict[str, Any] | None = None) -> None:
         if curriculum.kind != "none":
             raise ValueError("the meta-trainer uses no oracle, so no curriculum (--curriculum none)")
         if dqn.num_envs != 1:
@@ -219,7 +219,8 @@ class MetaTrainer(Trainer):
         env_kwargs = dict(env_kwargs or {})
         self._element_cap = int(env_kwargs.get("element_cap", 100))
         super().__init__(meta_task(task), model_config, dqn, reward, curriculum, total_steps, out_dir, resume=resume,
-                         progress=progress, env_kwargs={**env_kwargs, "inet": loaded.instructor}, init_from=init_from)
+                         progress=progress, env_kwargs={**env_kwargs, "inet": loaded.instructor}, init_from=init_from,
+                         run_info=run_info)
 
     def configs(self) -> dict[str, dict[str, Any]]:
         """The DQN trainer's configs plus the meta-training's."""

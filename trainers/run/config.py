@@ -1,10 +1,10 @@
-"""Training configuration: frozen dataclasses and the CLI generated from them.
+"""Training configuration: frozen dataclasses, one per preset table.
 
 Field names follow Stable-Baselines3 (``learning_starts``, ``target_update_interval``,
 ``exploration_final_eps``, ...). Every field carries a one-line docstring (the string
-literal right below it); :func:`add_config_arguments` turns those into ``--option`` help,
-so the CLI and the config cannot drift apart. The whole config is saved in every
-checkpoint as ``dataclasses.asdict``.
+literal right below it); ``qweb config show`` prints it beside each key (:func:`describe_field`),
+so the keys a user can ``--set`` and their meaning cannot drift apart. The whole config is
+saved in every checkpoint as ``dataclasses.asdict``.
 
 Every numeric field carries its range in its metadata (:func:`bounded`: ``ge``, ``gt``, ``le``),
 and each config's ``__post_init__`` checks it (:func:`check_ranges`), so a value out of range
@@ -13,7 +13,6 @@ is refused alike from the CLI, the Python API or a checkpoint, before anything s
 
 from __future__ import annotations
 
-import argparse
 import ast
 import dataclasses
 import functools
@@ -264,10 +263,6 @@ def field_docs(cls: type) -> dict[str, str]:
     return docs
 
 
-def _dest(prefix: str, name: str) -> str:
-    return f"{prefix}_{name}" if prefix else name
-
-
 def _flag(prefix: str, f: dataclasses.Field) -> str:
     if "flag" in f.metadata:
         return f.metadata["flag"]
@@ -275,68 +270,12 @@ def _flag(prefix: str, f: dataclasses.Field) -> str:
     return f"--{prefix}-{name}" if prefix else f"--{name}"
 
 
-def add_config_arguments(
-    parser: argparse.ArgumentParser | argparse._ArgumentGroup,
-    cls: type,
-    prefix: str | None = None,
-    skip: tuple[str, ...] = (),
-) -> None:
-    """Add one ``--option`` per field of a config dataclass.
-
-    Booleans become ``--x/--no-x``; ``Literal`` fields get ``choices``. Fields of other
-    types (tuples, nested configs) keep their default and get no option.
-
-    Args:
-        parser: parser or argument group to extend.
-        cls: the config dataclass.
-        prefix: option prefix; defaults to ``PREFIXES[cls]`` or "".
-        skip: field names to leave out (e.g. already provided by the caller).
-    """
-    prefix = PREFIXES.get(cls, "") if prefix is None else prefix
-    hints = typing.get_type_hints(cls)
-    docs = field_docs(cls)
-    for f in dataclasses.fields(cls):
-        if f.name in skip:
-            continue
-        tp = hints[f.name]
-        default = f.default if f.default is not dataclasses.MISSING else None
-        kwargs: dict[str, Any] = {"dest": _dest(prefix, f.name), "default": default}
-        help_text = docs.get(f.name, "")
-        if tp is bool:
-            kwargs["action"] = argparse.BooleanOptionalAction
-        elif typing.get_origin(tp) is Literal:
-            kwargs["choices"] = list(typing.get_args(tp))
-            kwargs["type"] = type(typing.get_args(tp)[0])
-        elif tp in (int, float, str):
-            kwargs["type"] = tp
-        else:
-            continue
-        bounds = {k: f.metadata[k] for k in ("ge", "gt", "le") if k in f.metadata}
-        shown = f"default: {default}" + (f"; {describe_range(**bounds)}" if bounds else "")
-        kwargs["help"] = f"{help_text} ({shown})" if help_text else f"({shown})"
-        parser.add_argument(_flag(prefix, f), **kwargs)
-
-
-def config_from_args(cls: type[T], args: argparse.Namespace, prefix: str | None = None, **overrides: Any) -> T:
-    """Build a config dataclass back from parsed arguments.
-
-    Args:
-        cls: the config dataclass.
-        args: the namespace from ``parser.parse_args``.
-        prefix: the prefix used in :func:`add_config_arguments`.
-        **overrides: field values that win over the arguments.
-
-    Returns:
-        The config; fields without an option keep their default.
-    """
-    prefix = PREFIXES.get(cls, "") if prefix is None else prefix
-    values: dict[str, Any] = {}
-    for f in dataclasses.fields(cls):
-        dest = _dest(prefix, f.name)
-        if hasattr(args, dest) and getattr(args, dest) is not None:
-            values[f.name] = getattr(args, dest)
-    values.update(overrides)
-    return cls(**values)
+def describe_field(cls: type, name: str) -> str:
+    """A field's one-line docstring and its range, for ``qweb config show`` (``"Polyak ... (within (0, 1])"``)."""
+    f = next(f for f in dataclasses.fields(cls) if f.name == name)
+    bounds = {k: f.metadata[k] for k in ("ge", "gt", "le") if k in f.metadata}
+    doc = field_docs(cls).get(name, "")
+    return f"{doc} ({describe_range(**bounds)})" if bounds else doc
 
 
 def config_from_dict(cls: type[T], data: dict[str, Any]) -> T:

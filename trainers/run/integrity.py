@@ -10,6 +10,7 @@ what a disk, a copy or a careless edit does to a file, not a forger.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import zipfile
@@ -103,8 +104,17 @@ def check_archive(path: str | os.PathLike) -> None:
 
 
 def save_verified(payload: dict[str, Any], path: str | os.PathLike) -> None:
-    """``torch.save`` ``payload`` with its digest, atomically (temp file in the folder, then ``os.replace``)."""
+    """``torch.save`` ``payload`` with its digest, atomically (temp file in the folder, then ``os.replace``).
+
+    A save that fails or is interrupted part-way (a full disk, Ctrl-C) leaves the file that was
+    there before untouched and takes its temp file away.
+    """
     path = os.fspath(path)
     tmp = path + ".tmp"
-    torch.save(with_digest(payload), tmp)
-    os.replace(tmp, path)
+    try:
+        torch.save(with_digest(payload), tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise

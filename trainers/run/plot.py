@@ -21,6 +21,17 @@ def _series(lines: list[dict], key: str) -> tuple[list[int], list[float]]:
     return [p[0] for p in pts], [p[1] for p in pts]
 
 
+def _panel(ax, lines: list[dict], ylabel: str, keys: tuple[str, str]) -> None:  # noqa: ANN001 - a matplotlib Axes
+    """One panel: the training episodes' running mean (``keys[0]``) and the greedy evaluations (``keys[1]``)."""
+    for key, label, style in ((keys[0], "training episodes (last 100)", "-"), (keys[1], "greedy, validation block", "o-")):
+        xs, ys = _series(lines, key)
+        if xs:
+            ax.plot(xs, ys, style, label=label, markersize=3)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+
+
 def plot_learning_curve(metrics_path: str | os.PathLike, png_path: str | os.PathLike, title: str) -> None:
     """Draw success rate and episode reward against env steps, wall-clock on the top axis.
 
@@ -31,28 +42,10 @@ def plot_learning_curve(metrics_path: str | os.PathLike, png_path: str | os.Path
     """
     lines = read_metrics(metrics_path)
     fig, (ax_s, ax_r) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-    for key, label, style in (
-        ("rollout/success_rate", "training episodes (last 100)", "-"),
-        ("eval/success_rate", "greedy, held-out seeds", "o-"),
-    ):
-        xs, ys = _series(lines, key)
-        if xs:
-            ax_s.plot(xs, ys, style, label=label, markersize=3)
-    ax_s.set_ylabel("success rate")
+    _panel(ax_s, lines, "success rate", ("rollout/success_rate", "eval/success_rate"))
     ax_s.set_ylim(-0.05, 1.05)
-    ax_s.grid(alpha=0.3)
-    ax_s.legend(loc="lower right", fontsize=8)
-    for key, label, style in (
-        ("rollout/ep_reward", "training episodes (last 100)", "-"),
-        ("eval/mean_reward", "greedy, held-out seeds", "o-"),
-    ):
-        xs, ys = _series(lines, key)
-        if xs:
-            ax_r.plot(xs, ys, style, label=label, markersize=3)
-    ax_r.set_ylabel("episode reward")
+    _panel(ax_r, lines, "episode reward", ("rollout/ep_reward", "eval/mean_reward"))
     ax_r.set_xlabel("env steps")
-    ax_r.grid(alpha=0.3)
-    ax_r.legend(loc="lower right", fontsize=8)
     xs, walls = _series(lines, "time/wall_seconds")
     if len(xs) >= 2 and xs[-1] > xs[0]:
         # Wall-clock is close to linear in steps; the top axis maps steps to minutes.

@@ -1,0 +1,179 @@
+"""Time to success of a preset: env steps and wall-clock to the first validation evaluation at a threshold.
+
+Usage: python benchmarks/time_to_success.py PRESET --seeds 0 1 2 [--threshold 0.99] [--episodes 100]
+                                            [--against COMMIT] [--runs runs/tts] [--out results/time_to_success]
+
+For each training seed the preset trains to its own steps (``qweb train --preset PRESET --seed S``,
+continued when the folder already holds the run). Read from the run's ``metrics.jsonl``: the env
+step and the wall-clock of the first periodic evaluation (the validation block) whose success is at
+least the threshold, or "not reached". Then the run's ``best.pt`` (chosen on validation) is
+evaluated once on the test block, by the same tree that trained it.
+
+``--against COMMIT`` trains the same preset and seeds with that commit too (a ``git worktree``),
+old and new alternating seed by seed on this machine, so a speed-up is a ratio of one run: the
+ratio of the mean wall-clock to the threshold (and of the mean wall-clock of the whole run).
+Writes ``OUT/<preset>.json`` (every seed's figures) and ``OUT/<preset>.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from trainers.evaluation.bench import machine  # noqa: E402
+from trainers.run.seeding import test_seed  # noqa: E402
+
+
+def tree_for(commit: str | None, runs: Path) -> Path:
+    """This checkout (None) or a worktree of ``commit`` under ``runs/trees``."""
+    if commit is None:
+        return ROOT
+    sha = subprocess.run(["git", "rev-parse", "--short", commit], cwd=ROOT, capture_output=True, text=True,
+                         check=True).stdout.strip()
+    tree = (runs / "trees" / sha).resolve()
+    if not tree.exists():
+        tree.parent.mkdir(parents=True, exist_ok=True)
+        subprocess.run(["git", "worktree", "add", "--detach", str(tree), sha], cwd=ROOT, check=True,
+                       capture_output=True)
+    return tree
+
+
+def qweb(tree: Path, *args: str) -> subprocess.CompletedProcess:
+    """``qweb ARGS`` run by the code of ``tree`` (its own command-line module, whichever layout it has)."""
+    module = "trainers.cli.main" if (tree / "trainers" / "cli" / "main.py").exists() else "trainers.cli"
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    return subprocess.run([sys.executable, "-m", module, *args], cwd=tree, env=env, capture_output=True, text=True)
+
+
+def first_reaching(metrics: Path, threshold: float) -> dict | None:
+    """The first evaluation line at or above ``threshold``: its step and wall-clock."""
+    for line in metrics.read_text().splitlines():
+        row = json.loads(line)
+        if row.get("eval/success_rate", -1.0) >= threshold:
+            return {"step": row["global_step"], "seconds": row.get("time/wall_seconds")}
+    return None
+
+
+def run_seed(tree: Path, preset: str, seed: int, out: Path, threshold: float, episodes: int) -> dict:
+    """Train one seed with ``tree``'s code (continued when its folder holds the run), then test best.pt once."""
+    if (out / "summary.json").exists():
+        pass  # trained already: read it
+    elif (out / "checkpoint.pt").exists():
+        r = qweb(tree, "train", "--out", str(out), "--resume", "--no-progress")
+        if r.returncode:
+            raise SystemExit(f"time_to_success: resuming {out} failed:\n{r.stderr[-2000:]}")
+    else:
+        r = qweb(tree, "train", "--preset", preset, "--seed", str(seed), "--out", str(out), "--no-progress")
+        if r.returncode:
+            raise SystemExit(f"time_to_success: training {out} failed:\n{r.stderr[-2000:]}")
+    summary = json.loads((out / "summary.json").read_text())
+    kept = out / "test.json"
+    if not kept.exists():
+        policy = out / "best.pt" if (out / "best.pt").exists() else out / "checkpoint.pt"
+        r = qweb(tree, "eval", "--task", summary["task"], "--policy", str(policy), "--episodes", str(episodes),
+                 "--seed", str(test_seed(0)), "--json")
+        if r.returncode:
+            raise SystemExit(f"time_to_success: evaluating {policy} failed:\n{r.stderr[-2000:]}")
+        kept.write_text(r.stdout)
+    test = json.loads(kept.read_text())
+    lines = [json.loads(x) for x in (out / "metrics.jsonl").read_text().splitlines()]
+    return {"seed": seed, "reached": first_reaching(out / "metrics.jsonl", threshold),
+            "env_steps": summary["global_step"], "train_seconds": max(x.get("time/wall_seconds", 0) for x in lines),
+            "test_success": test["success_rate"], "test_episodes": [
+                {k: r[k] for k in ("seed", "success", "steps")} for r in test.get("per_episode", [])]}
+
+
+def mean(xs: list[float]) -> float | None:
+    """The mean, or None of nothing."""
+    return sum(xs) / len(xs) if xs else None
+
+
+def ratio(old: float | None, new: float | None) -> float | None:
+    """``old / new`` to 2 places (above 1: new is faster), or None when either is missing."""
+    return round(old / new, 2) if old and new else None
+
+
+def summarise(rows: list[dict]) -> dict:
+    """Mean figures over seeds; the time to the threshold over the seeds that reached it."""
+    reached = [r["reached"] for r in rows if r["reached"]]
+    return {"seeds": len(rows), "reached": len(reached),
+            "mean_steps_to_threshold": mean([r["step"] for r in reached]),
+            "mean_seconds_to_threshold": mean([r["seconds"] for r in reached]),
+            "mean_train_seconds": mean([r["train_seconds"] for r in rows]),
+            "mean_test_success": mean([r["test_success"] for r in rows]),
+            "min_test_success": min(r["test_success"] for r in rows),
+            "max_test_success": max(r["test_success"] for r in rows)}
+
+
+def table(result: dict) -> str:
+    """The markdown of one run of this script."""
+    lines = [f"# Time to {result['threshold']:.0%} on validation: {result['preset']} ({result['machine']})", "",
+             f"Command: `{result['command']}`. Test: best.pt (chosen on validation), {result['episodes']} episodes of "
+             "the test block, read once.", "",
+             "| code | seed | steps to threshold | seconds to threshold | run seconds | test success |",
+             "|---|---|---|---|---|---|"]
+    for label, part in result["trees"].items():
+        for r in part["per_seed"]:
+            hit = r["reached"] or {}
+            lines.append(f"| {label} | {r['seed']} | {hit.get('step', 'not reached')} | {hit.get('seconds', '')} | "
+                         f"{r['train_seconds']:.0f} | {r['test_success']:.2f} |")
+    lines.append("")
+    for label, part in result["trees"].items():
+        s = part["summary"]
+        lines.append(f"- {label}: reached on {s['reached']} of {s['seeds']} seeds; mean to threshold "
+                     f"{s['mean_steps_to_threshold']} steps, {s['mean_seconds_to_threshold']} s; mean run "
+                     f"{s['mean_train_seconds']:.0f} s; test success mean {s['mean_test_success']:.3f} "
+                     f"(min {s['min_test_success']:.2f}, max {s['max_test_success']:.2f})")
+    if "ratio" in result:
+        lines.append(f"- speed-up of this tree over {result['against']}, same run, alternating: "
+                     f"{result['ratio']['to_threshold']}x to the threshold, {result['ratio']['run']}x for the whole run")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("preset")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--threshold", type=float, default=0.99, help="validation success that counts (default: 0.99)")
+    ap.add_argument("--episodes", type=int, default=100, help="test episodes per seed (default: 100)")
+    ap.add_argument("--against", metavar="COMMIT", help="also train with COMMIT's code, alternating seed by seed")
+    ap.add_argument("--runs", default="runs/tts")
+    ap.add_argument("--out", default="results/time_to_success")
+    args = ap.parse_args(argv)
+    runs = Path(args.runs)
+    trees = {"this tree": tree_for(None, runs)}
+    if args.against:
+        trees = {args.against: tree_for(args.against, runs), **trees}  # old first, then new, each seed
+    per_tree: dict[str, list[dict]] = {label: [] for label in trees}
+    for seed in args.seeds:
+        for label, tree in trees.items():
+            folder = runs / ("head" if tree == ROOT else tree.name) / args.preset / f"seed-{seed}"
+            row = run_seed(tree, args.preset, seed, folder.resolve(), args.threshold, args.episodes)
+            per_tree[label].append(row)
+            print(f"{label} seed {seed}: threshold at {row['reached']}, test {row['test_success']:.3f}", flush=True)
+    result = {"preset": args.preset, "threshold": args.threshold, "episodes": args.episodes, "machine": machine(),
+              "command": "python benchmarks/time_to_success.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+              "trees": {k: {"summary": summarise(v), "per_seed": v} for k, v in per_tree.items()}}
+    if args.against:
+        old, new = (result["trees"][k]["summary"] for k in (args.against, "this tree"))
+        result["against"] = args.against
+        result["ratio"] = {"to_threshold": ratio(old["mean_seconds_to_threshold"], new["mean_seconds_to_threshold"]),
+                           "run": ratio(old["mean_train_seconds"], new["mean_train_seconds"])}
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    stem = args.preset.replace("/", "__") + (f"__vs_{args.against}" if args.against else "")
+    (out / f"{stem}.json").write_text(json.dumps(result, indent=1))
+    (out / f"{stem}.md").write_text(table(result))
+    print(table(result))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
