@@ -11,7 +11,8 @@ reads it (kept in ``RUN/test.json`` under the policy's digest, so rerunning a ro
 again). The row's JSON (``OUT/<preset>.json``) keeps every seed's figure and every test episode
 (seed, success, steps, reward), so any rate can be recounted; ``OUT/README.md`` is rebuilt from all
 the JSON files: mean and min-max over seeds, and the interquartile mean with a 95% bootstrap
-interval (Agarwal et al. 2021) where 5 or more seeds exist.
+interval (Agarwal et al. 2021) where 5 or more seeds exist. The README's results table is the
+same table, rewritten between its markers.
 """
 
 from __future__ import annotations
@@ -98,21 +99,50 @@ def summarise(per_seed: list[dict]) -> dict:
     return out
 
 
+def table_lines(rows: list[dict]) -> list[str]:
+    """The results table (the README's is this, verbatim): one row per preset, ours beside the paper's.
+
+    The IQM column appears once a row has the IQM_MIN_SEEDS seeds it needs.
+    """
+    with_iqm = any("iqm" in row["summary"] for row in rows)
+    head = ["preset", "task", "ours: mean % (min-max)", "seeds", "paper %", *(["IQM % (95% CI)"] * with_iqm),
+            "train s per seed", "per seed %"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for row in rows:
+        s = row["summary"]
+        cells = [f"`{row['preset']}`", row["task"], f"{100 * s['mean']:.1f} ({100 * s['min']:.0f}-{100 * s['max']:.0f})",
+                 str(s["seeds"]) if s["seeds"] >= 3 else f"{s['seeds']} seed{'s' if s['seeds'] > 1 else ''} so far",
+                 row.get("paper") or load_preset(row["preset"]).paper]
+        if with_iqm:
+            cells.append(f"{100 * s['iqm']:.1f} ({100 * s['iqm_ci95'][0]:.1f}-{100 * s['iqm_ci95'][1]:.1f})"
+                         if "iqm" in s else "")
+        cells += [f"{s['mean_train_seconds']:.0f}", ", ".join(f"{100 * r['test_success']:.0f}" for r in row["per_seed"])]
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
 def write_table(out: Path) -> None:
     """``OUT/README.md`` from every row's JSON."""
+    rows = [json.loads(path.read_text()) for path in sorted(out.glob("*.json"))]
     lines = [f"# Preset results: test success over training seeds ({machine()})", "",
              "Each row: `python benchmarks/run.py PRESET --seeds ...`. Policy: each seed's best.pt (chosen on the "
-             "validation block); test block read once, after training.", "",
-             "| preset | task | seeds | mean % | min-max % | IQM % (95% CI) | train wall-clock per seed (s) | per seed % |",
-             "|---|---|---|---|---|---|---|---|"]
-    for path in sorted(out.glob("*.json")):
-        row = json.loads(path.read_text())
-        s = row["summary"]
-        iqm_text = f"{100 * s['iqm']:.1f} ({100 * s['iqm_ci95'][0]:.1f}-{100 * s['iqm_ci95'][1]:.1f})" if "iqm" in s else ""
-        seeds = ", ".join(f"{100 * r['test_success']:.0f}" for r in row["per_seed"])
-        lines.append(f"| {row['preset']} | {row['task']} | {s['seeds']} | {100 * s['mean']:.1f} | "
-                     f"{100 * s['min']:.0f}-{100 * s['max']:.0f} | {iqm_text} | {s['mean_train_seconds']:.0f} | {seeds} |")
+             "validation block); test block read once, after training. Train seconds: wall-clock of training, "
+             "on this machine, often beside other work.", "", *table_lines(rows)]
     (out / "README.md").write_text("\n".join(lines) + "\n")
+    update_readme(README, table_lines(rows))
+
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+BEGIN, END = "<!-- benchmarks/run.py table: begin -->", "<!-- benchmarks/run.py table: end -->"
+
+
+def update_readme(path: Path, table: list[str]) -> None:
+    """Put the table between the README's markers, so its figures are always this command's output."""
+    if not path.exists() or BEGIN not in (text := path.read_text()):
+        return
+    head, rest = text.split(BEGIN, 1)
+    tail = rest.split(END, 1)[1]
+    path.write_text(head + BEGIN + "\n" + "\n".join(table) + "\n" + END + tail)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -142,7 +172,7 @@ def main(argv: list[str] | None = None) -> int:
         })
         print(f"{args.preset} seed {seed}: test success {ev['success_rate']:.3f} "
               f"({policy.name}, {log.wall_seconds:.0f} s)")
-    row = {"preset": args.preset, "version": preset.version, "task": preset.task, "sets": args.sets,
+    row = {"preset": args.preset, "version": preset.version, "task": preset.task, "paper": preset.paper, "sets": args.sets,
            "test_seed_start": test_seed(0), "episodes": args.episodes, "machine": machine(),
            "summary": summarise(per_seed), "per_seed": per_seed}
     (out / (args.preset.replace("/", "__") + ".json")).write_text(json.dumps(row, indent=1))

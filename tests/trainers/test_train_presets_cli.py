@@ -63,3 +63,30 @@ def test_resume_refuses_anything_but_more_steps_by_name(small_run, args, message
     assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
     assert message in r.stderr
     assert load_checkpoint(out / "checkpoint.pt").counters["global_step"] == 60  # nothing changed
+
+
+def test_a_preset_continued_from_another_presets_run_trains_that_one_first_in_its_own_folder(tmp_path, monkeypatch):
+    """``run.init_from = "preset:NAME"``: one command trains NAME, then this preset from its weights."""
+    from trainers import presets
+    from trainers.cli.main import main
+
+    root = tmp_path / "presets"
+    (root / "chain").mkdir(parents=True)
+    small = ('[model]\nembedding_dim = 8\nhidden_dim = 16\n[dqn]\neval_interval = 0\ncheckpoint_interval = 0\n'
+             'learning_starts = 20\nexploration_steps = 30\n')
+    (root / "chain" / "first.toml").write_text('version = 1\n[run]\ntask = "click-test"\nsteps = 40\n' + small)
+    (root / "chain" / "second.toml").write_text(
+        'version = 1\n[run]\ntask = "click-test"\nsteps = 70\ninit_from = "preset:chain/first"\n' + small)
+    monkeypatch.setattr(presets, "PRESET_ROOT", root)
+    out = tmp_path / "run"
+    assert main(["train", "--preset", "chain/second", "--out", str(out), "--no-progress"]) == 0
+    stage = out / "init" / "chain__first" / "checkpoint.pt"
+    first, second = load_checkpoint(stage), load_checkpoint(out / "checkpoint.pt")
+    assert first.counters["global_step"] == 40 and first.extra["run"]["preset"] == "chain/first"
+    assert second.counters["global_step"] == 70 and second.extra["init_from"] == str(stage)
+    assert set(first.vocab["words"]) <= set(second.vocab["words"])  # it grew from the first run's vocabulary
+    # Resuming continues the second run alone; the finished first one is read, never trained again.
+    before = stage.stat().st_mtime_ns
+    assert main(["train", "--out", str(out), "--resume", "--steps", "90", "--no-progress"]) == 0
+    assert load_checkpoint(out / "checkpoint.pt").counters["global_step"] == 90
+    assert stage.stat().st_mtime_ns == before and load_checkpoint(stage).counters["global_step"] == 40

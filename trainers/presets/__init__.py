@@ -9,6 +9,7 @@ them under, plus ``[run]``::
     version = 1                      # bump when a change alters what the preset trains
     description = "QWeb+SE+AR on book-flight-form"
     reproduces = "results/bookflight.md, 99.5% (1 seed)"
+    paper = "100"                    # the paper's figure for the same row
 
     [run]                            # task, steps, trainer, element_cap, init_from, inet
     task = "book-flight-form"
@@ -51,7 +52,7 @@ RUN_KEYS = {
     "task": str, "steps": int, "trainer": str, "element_cap": int, "init_from": str, "inet": str,
 }
 """Keys of ``[run]`` and their types."""
-META_KEYS = ("extends", "version", "description", "reproduces")
+META_KEYS = ("extends", "version", "description", "reproduces", "paper")
 CONFIG_TABLES = ("model", "dqn", "reward", "curriculum")
 INIT_PRESET = "preset:"
 _MAX_EXTENDS = 8
@@ -77,6 +78,8 @@ class Preset:
     """The ``[run]`` table: task, steps, trainer, element_cap, init_from, inet."""
     configs: dict[str, dict[str, Any]] = field(default_factory=dict)
     """``model``/``dqn``/``reward``/``curriculum`` field values (only those the preset sets)."""
+    paper: str = ""
+    """The paper's figure for the same row (``shared/paper/RESULTS.md``), shown beside ours; or empty."""
 
     @property
     def task(self) -> str:
@@ -148,7 +151,7 @@ def _raw(name: str, depth: int = 0) -> dict[str, Any]:
         raise PresetError(f"preset {name}: extends must be a preset name")
     merged = _merge(_raw(parent, depth + 1), data)
     merged["extends"] = parent
-    for key in ("version", "description", "reproduces"):  # these describe the file itself, never inherited
+    for key in ("version", "description", "reproduces", "paper"):  # these describe the file itself, never inherited
         if key not in data:
             merged.pop(key, None)
     return merged
@@ -235,7 +238,7 @@ def load_preset(name: str, overrides: list[str] | tuple[str, ...] = ()) -> Prese
     return Preset(
         name=name, version=version, description=str(data.get("description", "")),
         reproduces=str(data.get("reproduces", "")), run={"trainer": "dqn", "element_cap": 100, **data["run"]},
-        configs={t: dict(data.get(t, {})) for t in CONFIG_TABLES},
+        configs={t: dict(data.get(t, {})) for t in CONFIG_TABLES}, paper=str(data.get("paper", "")),
     )
 
 
