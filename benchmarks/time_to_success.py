@@ -1,7 +1,8 @@
 """Time to success of a preset: env steps and wall-clock to the first validation evaluation at a threshold.
 
 Usage: python benchmarks/time_to_success.py PRESET --seeds 0 1 2 [--threshold 0.99] [--episodes 100]
-                                            [--against COMMIT] [--runs runs/tts] [--out results/time_to_success]
+                                            [--against COMMIT | --compare-set TABLE.KEY=VALUE ...]
+                                            [--set TABLE.KEY=VALUE ...] [--runs runs/tts] [--out results/time_to_success]
 
 For each training seed the preset trains to its own steps (``qweb train --preset PRESET --seed S``,
 continued when the folder already holds the run). Read from the run's ``metrics.jsonl``: the env
@@ -12,6 +13,8 @@ evaluated once on the test block, by the same tree that trained it.
 ``--against COMMIT`` trains the same preset and seeds with that commit too (a ``git worktree``),
 old and new alternating seed by seed on this machine, so a speed-up is a ratio of one run: the
 ratio of the mean wall-clock to the threshold (and of the mean wall-clock of the whole run).
+``--compare-set`` does the same for a variant of the preset in this tree: the preset as it is, then
+with those ``--set`` items, alternating. ``--set`` changes both sides (a shorter run, say).
 Writes ``OUT/<preset>.json`` (every seed's figures) and ``OUT/<preset>.md``.
 """
 
@@ -61,7 +64,8 @@ def first_reaching(metrics: Path, threshold: float) -> dict | None:
     return None
 
 
-def run_seed(tree: Path, preset: str, seed: int, out: Path, threshold: float, episodes: int) -> dict:
+def run_seed(tree: Path, preset: str, seed: int, out: Path, threshold: float, episodes: int,
+             sets: list[str] = ()) -> dict:
     """Train one seed with ``tree``'s code (continued when its folder holds the run), then test best.pt once."""
     if (out / "summary.json").exists():
         pass  # trained already: read it
@@ -70,7 +74,8 @@ def run_seed(tree: Path, preset: str, seed: int, out: Path, threshold: float, ep
         if r.returncode:
             raise SystemExit(f"time_to_success: resuming {out} failed:\n{r.stderr[-2000:]}")
     else:
-        r = qweb(tree, "train", "--preset", preset, "--seed", str(seed), "--out", str(out), "--no-progress")
+        r = qweb(tree, "train", "--preset", preset, "--seed", str(seed), "--out", str(out), "--no-progress",
+                 *(x for s in sets for x in ("--set", s)))
         if r.returncode:
             raise SystemExit(f"time_to_success: training {out} failed:\n{r.stderr[-2000:]}")
     summary = json.loads((out / "summary.json").read_text())
@@ -132,7 +137,7 @@ def table(result: dict) -> str:
                      f"{s['mean_train_seconds']:.0f} s; test success mean {s['mean_test_success']:.3f} "
                      f"(min {s['min_test_success']:.2f}, max {s['max_test_success']:.2f})")
     if "ratio" in result:
-        lines.append(f"- speed-up of this tree over {result['against']}, same run, alternating: "
+        lines.append(f"- speed-up of the second over {result['against']}, same run, alternating: "
                      f"{result['ratio']['to_threshold']}x to the threshold, {result['ratio']['run']}x for the whole run")
     return "\n".join(lines) + "\n"
 
@@ -143,32 +148,45 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--threshold", type=float, default=0.99, help="validation success that counts (default: 0.99)")
     ap.add_argument("--episodes", type=int, default=100, help="test episodes per seed (default: 100)")
-    ap.add_argument("--against", metavar="COMMIT", help="also train with COMMIT's code, alternating seed by seed")
+    which = ap.add_mutually_exclusive_group()
+    which.add_argument("--against", metavar="COMMIT", help="also train with COMMIT's code, alternating seed by seed")
+    which.add_argument("--compare-set", action="append", default=[], metavar="TABLE.KEY=VALUE",
+                       help="also train the preset with these keys changed, alternating seed by seed")
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="TABLE.KEY=VALUE",
+                    help="change a key on every side")
     ap.add_argument("--runs", default="runs/tts")
     ap.add_argument("--out", default="results/time_to_success")
     args = ap.parse_args(argv)
     runs = Path(args.runs)
-    trees = {"this tree": tree_for(None, runs)}
+    # label: (code, --set items, folder); the old (or plain) side first, then the new, each seed
+    sides = {"this tree": (ROOT, args.sets, "head")}
     if args.against:
-        trees = {args.against: tree_for(args.against, runs), **trees}  # old first, then new, each seed
-    per_tree: dict[str, list[dict]] = {label: [] for label in trees}
+        old = tree_for(args.against, runs)
+        sides = {args.against: (old, args.sets, old.name), **sides}
+    if args.compare_set:
+        variant = "with " + " ".join(args.compare_set)
+        sides = {**sides, variant: (ROOT, [*args.sets, *args.compare_set],
+                                    "head+" + "+".join(s.replace("=", "-") for s in args.compare_set))}
+    per_tree: dict[str, list[dict]] = {label: [] for label in sides}
     for seed in args.seeds:
-        for label, tree in trees.items():
-            folder = runs / ("head" if tree == ROOT else tree.name) / args.preset / f"seed-{seed}"
-            row = run_seed(tree, args.preset, seed, folder.resolve(), args.threshold, args.episodes)
+        for label, (tree, sets, name) in sides.items():
+            folder = runs / name / args.preset / f"seed-{seed}"
+            row = run_seed(tree, args.preset, seed, folder.resolve(), args.threshold, args.episodes, sets)
             per_tree[label].append(row)
             print(f"{label} seed {seed}: threshold at {row['reached']}, test {row['test_success']:.3f}", flush=True)
     result = {"preset": args.preset, "threshold": args.threshold, "episodes": args.episodes, "machine": machine(),
               "command": "python benchmarks/time_to_success.py " + " ".join(argv if argv is not None else sys.argv[1:]),
               "trees": {k: {"summary": summarise(v), "per_seed": v} for k, v in per_tree.items()}}
-    if args.against:
-        old, new = (result["trees"][k]["summary"] for k in (args.against, "this tree"))
-        result["against"] = args.against
+    if args.against or args.compare_set:
+        old_label, new_label = list(sides)
+        old, new = (result["trees"][k]["summary"] for k in (old_label, new_label))
+        result["against"] = old_label
         result["ratio"] = {"to_threshold": ratio(old["mean_seconds_to_threshold"], new["mean_seconds_to_threshold"]),
                            "run": ratio(old["mean_train_seconds"], new["mean_train_seconds"])}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    stem = args.preset.replace("/", "__") + (f"__vs_{args.against}" if args.against else "")
+    stem = args.preset.replace("/", "__") + (f"__vs_{args.against}" if args.against else "") + (
+        "__" + "_".join(s.split("=")[0] for s in args.compare_set) if args.compare_set else "")
     (out / f"{stem}.json").write_text(json.dumps(result, indent=1))
     (out / f"{stem}.md").write_text(table(result))
     print(table(result))

@@ -254,3 +254,40 @@ def test_a_run_stopped_inside_an_episode_and_resumed_is_the_uninterrupted_run(tm
     assert (resumed.global_step, resumed.episodes, resumed.updates) == (whole.global_step, whole.episodes, whole.updates)
     for (name, a), b in zip(whole.model.state_dict().items(), resumed.model.state_dict().values(), strict=True):
         assert torch.equal(a, b), name
+
+
+@pytest.mark.parametrize("cut", [137, 163])
+def test_overlapped_updates_stopped_and_resumed_are_the_uninterrupted_run(tmp_path, cut):
+    """With dqn.overlap_updates the updates due at the stop are saved and applied after the resume, as if never cut."""
+    dqn = dataclasses.replace(DQN, eval_interval=0, exploration_steps=200, n_steps=3, overlap_updates=True)
+    trainer(tmp_path / "cut", cut, dqn=dqn).run()
+    saved = load_checkpoint(tmp_path / "cut" / "checkpoint.pt")
+    assert saved.extra["pending_updates"] == [[cut, dqn.learning_rate]]  # due at the stop, not yet applied
+    assert saved.counters["updates"] == cut - dqn.learning_starts  # every step from learning_starts on but the last
+    resumed = trainer(tmp_path / "cut", 300, dqn=dqn, resume=True)
+    resumed.run()
+    whole = trainer(tmp_path / "whole", 300, dqn=dqn)
+    whole.run()
+    assert (resumed.global_step, resumed.episodes, resumed.updates) == (whole.global_step, whole.episodes, whole.updates)
+    for (name, a), b in zip(whole.model.state_dict().items(), resumed.model.state_dict().values(), strict=True):
+        assert torch.equal(a, b), name
+
+
+def test_overlapped_updates_are_the_same_updates_one_batch_later(tmp_path):
+    """The same count of updates as without overlap, a different but reproducible run (acting one batch behind)."""
+    dqn = dataclasses.replace(DQN, eval_interval=0, checkpoint_interval=0, exploration_steps=100)
+    runs = {}
+    for name, overlap in (("plain", False), ("overlap", True), ("again", True)):
+        t = trainer(tmp_path / name, 150, dqn=dataclasses.replace(dqn, overlap_updates=overlap))
+        t.run()
+        runs[name] = t
+    assert runs["plain"].updates == runs["overlap"].updates + 1 == 150 - dqn.learning_starts + 1  # last one pending
+    a, b, c = (runs[k].model.state_dict() for k in ("plain", "overlap", "again"))
+    assert any(not torch.equal(a[k], b[k]) for k in a)  # the lag is real: other weights
+    assert all(torch.equal(b[k], c[k]) for k in b)  # and reproducible: the same weights again
+
+
+@pytest.mark.slow
+def test_overlapped_updates_learn_far_beyond_random(tmp_path):
+    result = trainer(tmp_path, 800, dqn=dataclasses.replace(DQN, overlap_updates=True)).run()
+    assert result.eval["success_rate"] >= 0.95  # as the plain loop does (test_learns_far_beyond_random)

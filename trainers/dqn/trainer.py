@@ -56,7 +56,7 @@ from trainers.dqn.collect import IDLE_ACTION, SingleEnv, VectorEnvs, make_traini
 from trainers.dqn.episode import Episode, TrainResult
 from trainers.dqn.episodes import TrainingEpisodes
 from trainers.dqn.learner import Learner, behaviour_actions, qweb_td_loss
-from trainers.dqn.replay import ReplayBuffer
+from trainers.dqn.overlap import Due, UpdateWorker
 from trainers.dqn.schedules import check_curriculum, exploration_eps, learning_rate, legacy_dqn_config, resolve_schedules
 from trainers.evaluation.policy import GreedyPolicy
 from trainers.evaluation.rollout import run_episodes
@@ -136,6 +136,7 @@ class Trainer:
         self.init_from = str(init_from) if init_from else None
         self.window = EpisodeWindow(100)  # restored on resume, so the logged means continue as they were
         self.running_at_save: list[dict | None] = []  # restored on resume (``resume_running``)
+        self.pending_updates: Due = []  # overlap_updates: due, not yet applied; saved and restored
         self._episodes: list[Episode | None] = []
         if resume:
             self._restore()
@@ -148,30 +149,12 @@ class Trainer:
         self.metrics = MetricsWriter(self.folder.metrics_path, resume_step=self.global_step if resume else None)
         self.collector = TrainingEpisodes(self.dqn, reward, curriculum, self.np_rng, self.encode, self.timers, self.out)
 
-    @property
-    def model(self) -> QWeb:
-        """The online network."""
-        return self.learner.model
-
-    @property
-    def target(self) -> QWeb:
-        """The target network."""
-        return self.learner.target
-
-    @property
-    def optimizer(self) -> torch.optim.Optimizer:
-        """Adam over the online network."""
-        return self.learner.optimizer
-
-    @property
-    def rb(self) -> ReplayBuffer:
-        """The replay buffer."""
-        return self.learner.rb
-
-    @property
-    def updates(self) -> int:
-        """Gradient steps taken so far."""
-        return self.learner.updates
+    # The learner's parts, by the names users of a trainer know them.
+    model = property(lambda self: self.learner.model, doc="The online network (``Learner.model``).")
+    target = property(lambda self: self.learner.target, doc="The target network.")
+    optimizer = property(lambda self: self.learner.optimizer, doc="Adam over the online network.")
+    rb = property(lambda self: self.learner.rb, doc="The replay buffer.")
+    updates = property(lambda self: self.learner.updates, doc="Gradient steps taken so far.")
 
     # ------------------------------------------------------ run-folder state --
     def _config_objects(self) -> dict[str, Any]:
@@ -202,6 +185,7 @@ class Trainer:
                 "running": [e.replay_state() if e is not None else None for e in self._episodes]
                 if self.dqn.num_envs == 1 else [],
                 **({"init_from": self.init_from} if self.init_from else {}),
+                **({"pending_updates": [list(u) for u in self.pending_updates]} if self.pending_updates else {}),
                 **extra,
             },
         )
@@ -249,6 +233,7 @@ class Trainer:
         self.run_info = self.run_info or ckpt.extra.get("run") or {}
         self.window.load(ckpt.extra.get("window") or {})
         self.running_at_save = list(ckpt.extra.get("running") or [])
+        self.pending_updates = [(int(s), float(lr)) for s, lr in ckpt.extra.get("pending_updates") or []]
         self.best_score = self.folder.best_score()
         logger.info("resumed %s at step %d, episode %d", self.out, self.global_step, self.episodes)
 
@@ -312,6 +297,7 @@ class Trainer:
             self.collector.start(envs, episodes, [i for i in every if episodes[i] is None], self.global_step,
                                  self.episodes)
             last: dict[str, float] = {}
+            worker = UpdateWorker(self.learner, self.timers) if dqn.overlap_updates else None
             while self.global_step < self.total_steps:
                 # 1. collect: one step of the behaviour policy in every running env (Algorithm 2:
                 # sample Cat(o)), one forward pass for all of them.
@@ -326,8 +312,13 @@ class Trainer:
                 actions = [IDLE_ACTION] * n
                 for i, row in zip(running, rows, strict=True):
                     actions[i] = {"element": int(row[0]), "kind": int(row[1]), "field": int(row[2])}
+                if worker is not None:  # the last batch's updates, while the browser steps (trainers.dqn.overlap)
+                    worker.start(self.pending_updates)
+                    self.pending_updates = []
                 with self.timers.time("env"):
                     results = envs.step(actions)
+                if worker is not None:
+                    last = worker.join() or last
                 ended = []
                 for i, row in zip(running, rows, strict=True):
                     if self.global_step >= self.total_steps:
@@ -340,11 +331,13 @@ class Trainer:
                         self.rb.add(*transition)
                     self.global_step += 1
                     bar.update(1)
-                    # 3-5. sample and update, sync target
-                    with self.timers.time("update"):
-                        losses = self.learner.after_step(self.global_step, learning_rate(dqn, self.total_steps,
-                                                                                         self.global_step))
-                    last = losses or last
+                    # 3-5. sample and update, sync target (with overlap_updates: during the next env step)
+                    lr = learning_rate(dqn, self.total_steps, self.global_step)
+                    if worker is None:
+                        with self.timers.time("update"):
+                            last = self.learner.after_step(self.global_step, lr) or last
+                    else:
+                        self.pending_updates.append((self.global_step, lr))
                     # 6. log
                     if self.global_step % dqn.log_interval == 0:
                         self.metrics.write(self.global_step, {
@@ -370,6 +363,9 @@ class Trainer:
                                     **({"p": f"{ep.level:.2f}"} if self.curriculum.kind != "none" else {}))
                 if not ended:
                     continue
+                if worker is not None and self.global_step >= min(next_eval, next_ckpt):
+                    last = worker.flush(self.pending_updates) or last  # evaluate and save the updated policy
+                    self.pending_updates = []
                 if dqn.eval_interval > 0 and self.global_step >= next_eval:
                     self.evaluate(envs.eval_env())
                     self.keep_best()
@@ -388,6 +384,8 @@ class Trainer:
             with self.timers.time("checkpoint"):
                 self.save()
         finally:
+            if worker is not None:
+                worker.close()
             bar.close()
             envs.close()
         return TrainResult(self.global_step, self.episodes, self.last_eval, dict(self.timers.seconds), str(self.out))

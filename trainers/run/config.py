@@ -135,6 +135,8 @@ class DQNConfig:
     """Never take, within an episode, an action already taken in the same page state (acting only; implies avoid_noops)."""
     double_q: bool = True
     """Pick next actions with the online net, value them with the target net."""
+    overlap_updates: bool = False
+    """Run each batch's updates in a second thread while the next env step runs (acting one batch of updates behind)."""
     eval_interval: int = bounded(1000, ge=0)
     """Env steps between greedy evaluations (0 = only at the end)."""
     eval_episodes: int = bounded(20, ge=1, le=100_000)
