@@ -138,3 +138,20 @@ def test_meta_trainer_runs_end_to_end_without_the_oracle(inet_checkpoint, no_ora
                         total_steps=80, out_dir=tmp_path, resume=True, progress=False)
     assert again.global_step >= 40
     assert again.run().global_step == 80
+
+
+@pytest.mark.browser
+def test_qweb_train_meta_runs_and_resumes_from_the_command_line(inet_checkpoint, tmp_path):
+    """``qweb train --trainer meta --inet CKPT`` trains, and ``--resume`` continues from the checkpoint alone."""
+    from trainers.cli.main import main
+
+    out = tmp_path / "meta"
+    small = ["--set", "model.shallow=true", "--set", "dqn.learning_starts=10", "--set", "dqn.eval_interval=0",
+             "--set", "dqn.eval_episodes=2", "--set", "dqn.exploration_steps=20", "--no-progress"]
+    assert main(["train", "--trainer", "meta", "--inet", str(inet_checkpoint), "--task", TASK, "--steps", "30",
+                 "--out", str(out), *small]) == 0
+    ckpt = load_checkpoint(out / "checkpoint.pt")
+    assert ckpt.counters["global_step"] == 30 and ckpt.extra["run"]["trainer"] == "meta"
+    assert ckpt.extra["run"]["inet"] == str(inet_checkpoint)
+    assert main(["train", "--out", str(out), "--resume", "--steps", "40", "--no-progress"]) == 0
+    assert load_checkpoint(out / "checkpoint.pt").counters["global_step"] == 40
