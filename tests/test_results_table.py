@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import sys
 from pathlib import Path
 
 import pytest
@@ -59,3 +60,29 @@ def test_the_readme_table_is_replaced_between_its_markers_and_nothing_else(run_p
     assert readme.read_text() == f"intro\n{run_py.BEGIN}\n| new |\n{run_py.END}\noutro\n"
     text = (ROOT / "README.md").read_text()
     assert text.count(run_py.BEGIN) == 1 and text.count(run_py.END) == 1  # the real README has its markers
+
+
+@pytest.fixture(scope="module")
+def suite_py():
+    sys_path = str(ROOT / "benchmarks")
+    sys.path.insert(0, sys_path)  # official_suite imports run.py from beside it
+    try:
+        spec = importlib.util.spec_from_file_location("official_suite", ROOT / "benchmarks" / "official_suite.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    finally:
+        sys.path.remove(sys_path)
+    return module
+
+
+def test_the_official_table_sets_each_task_beside_the_published_figures_and_means_the_shared_ones(suite_py):
+    rows = [{"task": "click-button", "preset": "miniwob/click-button/qweb", "sets": [],
+             "summary": {"mean": 0.9, "min": 0.8, "max": 1.0, "seeds": 3}},
+            {"task": "book-flight", "preset": "miniwob/qweb", "sets": ['run.task="miniwob:book-flight"'],
+             "summary": {"mean": 0.5, "min": 0.5, "max": 0.5, "seeds": 1}}]
+    lines = suite_py.table(rows)
+    assert lines[2].startswith("| book-flight | 50.0 (50-50) | 1 seed so far |")
+    assert lines[2].endswith("|  |  | 87 | 87 |")  # CC-Net 0.87 and human 0.87; neither paper reports it
+    assert lines[3] == "| click-button | 90.0 (80-100) | 3 | `miniwob/click-button/qweb` | 100 | 100 | 100 | 98 |"
+    assert lines[4] == "| mean over the 1 tasks every column reports | 90.0 | | | 100.0 | 100.0 | 100.0 | 98.0 |"
+    assert {suite_py.paper_preset(t) for t in suite_py.PAPER_TASKS} <= set(suite_py.list_presets())

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 from types import ModuleType
 
@@ -56,6 +57,9 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         return int(args.func(args) or 0)
+    except BrokenPipeError:  # `qweb presets | head`: the reader has what it wanted
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - Python flushes stdout at exit; give it somewhere to go
+        return 0
     except (UnknownTaskError, PageScriptError, BrowserNotFoundError, ValueError, OSError) as exc:
         print(f"qweb: error: {exc}", file=sys.stderr)
         return 2

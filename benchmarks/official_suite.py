@@ -1,0 +1,144 @@
+"""The official MiniWoB++ suite, learned and reported as the field reports it, one task at a time.
+
+Usage: python benchmarks/official_suite.py [TASK ...] [--paper | --general] [--seeds 0 1 2] [--episodes 100]
+                                           [--runs runs/official] [--out results/official]
+
+Each task is trained and tested exactly as ``benchmarks/run.py`` does a preset (each training
+seed's ``best.pt`` chosen on the validation block, the test block read once), then its row is
+written to ``OUT/<task>.json`` and the table ``OUT/README.md`` is rebuilt from every row there, so
+an interrupted sweep continues where it stopped (finished seeds are read, not retrained) and any
+subset can be run at any time.
+
+- ``--paper`` (the default without TASKs): the paper's thirteen with the paper's variants, each
+  its own preset ``miniwob/<task>/qweb`` (``miniwob/click-pie/se``, ``miniwob/social-media-all/se-ar``).
+- ``--general``: every TASK with the one general preset ``miniwob/qweb``, only ``run.task`` set,
+  no per-task tuning.
+
+Success is the share of test episodes whose raw reward is +1, never the official env's
+time-decayed reward. The table sets each task beside the published figures of
+``benchmarks/official_anchors.json`` (QWeb paper, WGE, CC-Net, human) and gives the mean over the
+tasks that every column reports.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from run import read_test_once, summarise, train_seed_run  # benchmarks/run.py, beside this script
+
+from browser_env import env_id
+from trainers.evaluation.bench import machine
+from trainers.evaluation.experiment import evaluate_greedy, read_run
+from trainers.presets import list_presets, load_preset
+from trainers.run.seeding import test_seed
+
+PAPER_TASKS = ("click-button", "click-collapsible", "click-dialog", "click-link", "click-tab", "enter-text-dynamic",
+               "enter-password", "login-user", "navigate-tree", "enter-date", "choose-list", "click-pie",
+               "social-media-all")
+"""The thirteen official tasks of the paper's Figure 4."""
+GENERAL = "miniwob/qweb"
+ANCHORS = json.loads((Path(__file__).with_name("official_anchors.json")).read_text())["tasks"]
+COLUMNS = (("qweb_paper_percent", "QWeb paper", 1.0), ("wge_percent", "WGE", 1.0), ("cc_net", "CC-Net", 100.0),
+           ("human", "human", 100.0))
+"""Published columns: (key in the anchors, heading, factor to percent)."""
+
+
+def paper_preset(task: str) -> str:
+    """The paper's variant of ``task`` as a preset name."""
+    names = [n for n in list_presets() if n.startswith(f"miniwob/{task}/")]
+    if not names:
+        raise SystemExit(f"official_suite: no preset miniwob/{task}/... (the paper's thirteen have one each)")
+    return names[0]
+
+
+def run_task(task: str, preset: str, sets: list[str], seeds: list[int], episodes: int, runs: Path) -> dict:
+    """Train and test ``task`` for every seed; the row of its JSON."""
+    loaded = load_preset(preset, sets)
+    per_seed = []
+    for seed in seeds:
+        folder = runs / ("general" if preset == GENERAL else "paper") / task / f"seed-{seed}"
+        train_seed_run(preset, seed, folder, sets)
+        policy = folder / "best.pt" if (folder / "best.pt").exists() else folder / "checkpoint.pt"
+        ev = read_test_once(folder, policy, lambda p=policy: evaluate_greedy(
+            env_id(loaded.task), p, episodes, test_seed(0), per_episode=True), episodes)
+        log = read_run(folder)
+        per_seed.append({"seed": seed, "policy": policy.name, "test_success": ev["success_rate"],
+                         "env_steps": log.summary.get("global_step"), "train_seconds": round(log.wall_seconds, 1),
+                         "test_episodes": [{k: r[k] for k in ("seed", "success", "steps", "reward")}
+                                           for r in ev["per_episode"]]})
+        print(f"miniwob:{task} seed {seed}: test success {ev['success_rate']:.3f} ({log.wall_seconds:.0f} s)", flush=True)
+    return {"task": task, "preset": preset, "version": loaded.version, "sets": sets, "episodes": episodes,
+            "test_seed_start": test_seed(0), "machine": machine(), "summary": summarise(per_seed), "per_seed": per_seed}
+
+
+def _published(task: str, key: str, factor: float) -> float | None:
+    text = ANCHORS.get(task, {}).get(key, "").split(" ")[0].rstrip("?")
+    try:
+        return float(text) * factor
+    except ValueError:
+        return None
+
+
+def table(rows: list[dict]) -> list[str]:
+    """Task | qweb | the published columns, and the mean over the tasks every column reports."""
+    head = ["task", "qweb: mean % (min-max)", "seeds", "preset", *(c[1] + " %" for c in COLUMNS)]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    shared = []
+    for row in sorted(rows, key=lambda r: r["task"]):
+        s = row["summary"]
+        published = [_published(row["task"], key, f) for key, _, f in COLUMNS]
+        if all(p is not None for p in published):
+            shared.append([100 * s["mean"], *published])
+        cells = [row["task"], f"{100 * s['mean']:.1f} ({100 * s['min']:.0f}-{100 * s['max']:.0f})",
+                 str(s["seeds"]) if s["seeds"] >= 3 else f"{s['seeds']} seed{'s' if s['seeds'] > 1 else ''} so far",
+                 f"`{row['preset']}`" + (f" `{' '.join(row['sets'])}`" if row["sets"] else ""),
+                 *("" if p is None else f"{p:.0f}" for p in published)]
+        lines.append("| " + " | ".join(cells) + " |")
+    if shared:
+        means = [sum(col) / len(shared) for col in zip(*shared, strict=True)]
+        lines.append(f"| mean over the {len(shared)} tasks every column reports | {means[0]:.1f} | | | "
+                     + " | ".join(f"{m:.1f}" for m in means[1:]) + " |")
+    return lines
+
+
+def write_table(out: Path) -> None:
+    """``OUT/README.md`` from every task's JSON."""
+    rows = [json.loads(p.read_text()) for p in sorted(out.glob("*.json"))]
+    (out / "README.md").write_text("\n".join([
+        f"# The official MiniWoB++ pages: test success ({machine()})", "",
+        "Each row: `python benchmarks/official_suite.py TASK` (a paper preset) or `--general` (the one general "
+        "preset). Success: raw reward +1 on 100 test-block episodes per training seed, each seed's best.pt chosen "
+        "on the validation block. Published figures: benchmarks/official_anchors.json (CC-Net and human are mean "
+        "scores, here in percent).", "", *table(rows)]) + "\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("tasks", nargs="*", help="official task names (default with --paper: the paper's thirteen)")
+    which = ap.add_mutually_exclusive_group()
+    which.add_argument("--paper", action="store_true", help="each task with its paper preset (the default)")
+    which.add_argument("--general", action="store_true", help=f"every task with the one general preset {GENERAL}")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--episodes", type=int, default=100, help="test episodes per seed (default: 100)")
+    ap.add_argument("--runs", default="runs/official")
+    ap.add_argument("--out", default="results/official")
+    args = ap.parse_args(argv)
+    tasks = [t.removeprefix("miniwob:") for t in args.tasks] or list(PAPER_TASKS)
+    if args.general and not args.tasks:
+        raise SystemExit("official_suite: --general needs the tasks to sweep")
+    out = Path(args.out) / ("general" if args.general else "paper")
+    out.mkdir(parents=True, exist_ok=True)
+    for task in tasks:
+        preset, sets = (GENERAL, [f'run.task="miniwob:{task}"']) if args.general else (paper_preset(task), [])
+        row = run_task(task, preset, sets, args.seeds, args.episodes, Path(args.runs))
+        (out / f"{task}.json").write_text(json.dumps(row, indent=1))
+        write_table(out)  # after every task: an interrupted sweep keeps what it finished
+    print((out / "README.md").read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
