@@ -13,24 +13,21 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
-from torch.nn.utils.rnn import pad_sequence
 
 from agent.vocab import Vocabulary, tokenize
+from browser_env.elements import ELEMENT_ATTRIBUTES, takes_text
+from browser_env.elements import TEXT_INPUT_TYPES as TEXT_INPUT_TYPES  # re-exported for agent.encoding users
 
 if TYPE_CHECKING:
     from agent.qweb import QWebConfig
 
-ATTRIBUTES = ("tag", "text", "value", "id", "class", "name", "type", "placeholder", "aria_label")
-"""Element attributes that are embedded and compared with the instruction (in this order)."""
+ATTRIBUTES = ELEMENT_ATTRIBUTES
+"""Element attributes that are embedded and compared with the instruction, in the observation's order."""
 FLAGS = ("checked", "selected", "focused", "visible", "leaf")
 """Element state flags copied from the observation."""
 N_FLAGS = len(FLAGS) + 2
 """Flag features per element: ``FLAGS`` then "interactive" and "takes text"."""
 INTERACTIVE_TAGS = frozenset({"button", "a", "input", "select", "textarea", "label"})
-TEXT_INPUT_TYPES = frozenset(
-    {"", "text", "password", "email", "search", "tel", "url", "number",
-     "date", "datetime-local", "month", "time", "week"}
-)
 N_SIMILARITIES = 4
 """Word-level similarities per (field part, attribute): Jaccard, subset, superset, exact match."""
 N_SHALLOW = 2 * len(ATTRIBUTES) * N_SIMILARITIES
@@ -54,14 +51,6 @@ def shallow_feature_index(part: str, attribute: str, similarity: str) -> int:
     p = ("key", "value").index(part)
     return (p * len(ATTRIBUTES) + ATTRIBUTES.index(attribute)) * N_SIMILARITIES + SIMILARITIES.index(
         similarity)
-
-
-def takes_text(element: dict[str, Any]) -> bool:
-    """Whether typing into ``element`` makes sense: text-like inputs, textareas and selects."""
-    tag = element.get("tag", "")
-    if tag == "input":
-        return str(element.get("type", "")).lower() in TEXT_INPUT_TYPES
-    return tag in ("textarea", "select")
 
 
 @dataclass
@@ -137,7 +126,10 @@ class ObsBatch:
         overlap_field: (M,) long flat index b * F + field.
         overlap_token: (M,) long.
         overlap_weight: (M,) float.
-        shallow: (B, N, F, N_SHALLOW) float shallow features.
+        shallow_element: (S,) long flat index b * N + element of each non-zero shallow feature.
+        shallow_field: (S,) long flat index b * F + field.
+        shallow_feature: (S,) long index into the last axis of ``shallow``.
+        shallow_value: (S,) float its value (``shallow`` is the same features dense).
         element_mask: (B, N) bool, element allowed.
         type_mask: (B, N) bool, typing allowed.
         value_field: (B, N) long field whose value the element holds, -1 for none (and padding).
@@ -154,7 +146,10 @@ class ObsBatch:
     overlap_field: torch.Tensor
     overlap_token: torch.Tensor
     overlap_weight: torch.Tensor
-    shallow: torch.Tensor
+    shallow_element: torch.Tensor
+    shallow_field: torch.Tensor
+    shallow_feature: torch.Tensor
+    shallow_value: torch.Tensor
     element_mask: torch.Tensor
     type_mask: torch.Tensor
     value_field: torch.Tensor
@@ -163,6 +158,16 @@ class ObsBatch:
     def batch_size(self) -> int:
         """B."""
         return int(self.element_tokens.shape[0])
+
+    @property
+    def shallow(self) -> torch.Tensor:
+        """(B, N, F, N_SHALLOW) float shallow features, dense (built on each call; the network reads the sparse lists)."""
+        b, n = self.element_valid.shape
+        nf = self.field_valid.shape[1]
+        cell = self.shallow_element * nf + self.shallow_field % nf  # (S,) flat b * N * F + element * F + field
+        dense = self.shallow_value.new_zeros(b * n * nf * N_SHALLOW)
+        dense[cell * N_SHALLOW + self.shallow_feature] = self.shallow_value
+        return dense.reshape(b, n, nf, N_SHALLOW)
 
     def to(self, device: torch.device | str) -> ObsBatch:
         """A copy with every tensor on ``device``."""
@@ -316,56 +321,61 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
     )
 
 
-def _pad(tensors: list[torch.Tensor], size: int, value: float = 0) -> torch.Tensor:
-    """Stack tensors of different first sizes, padded with ``value`` to ``size`` rows."""
-    if all(t.shape[0] == 0 for t in tensors):  # pad_sequence needs one non-empty row
-        return torch.full((len(tensors), size, *tensors[0].shape[1:]), value, dtype=tensors[0].dtype)
-    out = pad_sequence(tensors, batch_first=True, padding_value=value)
-    if out.shape[1] < size:
-        out = torch.cat([out, out.new_full((out.shape[0], size - out.shape[1], *out.shape[2:]), value)], 1)
-    return out
+def _flat_rows(counts: np.ndarray, size: int) -> torch.Tensor:
+    """(sum(counts),) flat index ``b * size + i`` of row i of each of the stacked items b."""
+    first = np.arange(len(counts)) * size - (np.cumsum(counts) - counts)  # (B,) item b's row 0, less its offset
+    return torch.from_numpy(np.arange(int(counts.sum())) + np.repeat(first, counts))
+
+
+def _stack(parts: list[torch.Tensor], rows: torch.Tensor, b: int, size: int, value: float = 0) -> torch.Tensor:
+    """Items of different first sizes, concatenated, then put at ``rows`` of a (b, size, ...) tensor filled with ``value``."""
+    src = torch.cat(parts)
+    return src.new_full((b * size, *src.shape[1:]), value).index_copy_(0, rows, src).reshape(b, size, *src.shape[1:])
 
 
 def collate(encoded: list[EncodedObs]) -> ObsBatch:
     """Pad encoded observations to the largest tree and instruction in the batch.
 
     Both padded sizes are at least 1 so that every tensor is non-empty; padding is never valid
-    nor allowed. The encodings themselves are left unchanged.
+    nor allowed. The encodings themselves are left unchanged. Each field is one concatenation and
+    one indexed write into its padded tensor (not one copy per observation): a replayed pair of
+    batches is 64 observations, and per-observation copies cost 3 ms of an update.
     """
     if not encoded:
         raise ValueError("collate needs at least one observation")
     b = len(encoded)
-    n_el = torch.tensor([e.n_elements for e in encoded])
-    n_f = torch.tensor([e.n_fields for e in encoded])
+    n_el = np.array([len(e.refs) for e in encoded])
+    n_f = np.array([e.key_tokens.shape[0] for e in encoded])
     n, nf = max(1, int(n_el.max())), max(1, int(n_f.max()))
-    rows = torch.arange(b)
+    el_rows, f_rows = _flat_rows(n_el, n), _flat_rows(n_f, nf)  # (K,), (sum F,)
 
-    def stack(name: str, size: int, value: float = 0) -> torch.Tensor:
-        return _pad([getattr(e, name) for e in encoded], size, value)
+    def stack(name: str, rows: torch.Tensor, size: int, value: float = 0) -> torch.Tensor:
+        return _stack([getattr(e, name) for e in encoded], rows, b, size, value)
 
-    element_valid = torch.arange(n)[None, :] < n_el[:, None]  # (B, N)
-    field_valid = torch.arange(nf)[None, :] < n_f[:, None]  # (B, F)
+    element_valid = torch.from_numpy(np.arange(n)[None, :] < n_el[:, None])  # (B, N)
+    field_valid = torch.from_numpy(np.arange(nf)[None, :] < n_f[:, None])  # (B, F)
     # Sparse parts: one flat index per entry, offset by its observation's row.
-    sp_rows = rows.repeat_interleave(torch.tensor([e.shallow_value.numel() for e in encoded]))
+    sp_rows = torch.from_numpy(np.repeat(np.arange(b), [e.shallow_value.numel() for e in encoded]))
     sp = torch.cat([e.shallow_pos for e in encoded]).long()  # (S, 3)
-    shallow = torch.zeros(b, n, nf, N_SHALLOW)
-    shallow[sp_rows, sp[:, 0], sp[:, 1], sp[:, 2]] = torch.cat([e.shallow_value for e in encoded])
-    ov_rows = rows.repeat_interleave(torch.tensor([e.overlap_token.numel() for e in encoded]))
+    ov_rows = torch.from_numpy(np.repeat(np.arange(b), [e.overlap_token.numel() for e in encoded]))
     op = torch.cat([e.overlap_pos for e in encoded]).long()  # (M, 2)
     return ObsBatch(
-        element_tokens=stack("element_tokens", n).long(),
-        element_flags=stack("element_flags", n).float(),
+        element_tokens=stack("element_tokens", el_rows, n).long(),
+        element_flags=stack("element_flags", el_rows, n).float(),
         element_valid=element_valid,
-        parent=stack("parent", n, -1).long(),
-        key_tokens=stack("key_tokens", nf).long(),
-        value_tokens=stack("value_tokens", nf).long(),
+        parent=stack("parent", el_rows, n, -1).long(),
+        key_tokens=stack("key_tokens", f_rows, nf).long(),
+        value_tokens=stack("value_tokens", f_rows, nf).long(),
         field_valid=field_valid,
         overlap_element=ov_rows * n + op[:, 0],
         overlap_field=ov_rows * nf + op[:, 1],
         overlap_token=torch.cat([e.overlap_token for e in encoded]).long(),
         overlap_weight=torch.cat([e.overlap_weight for e in encoded]).float(),
-        shallow=shallow,
-        element_mask=stack("element_allowed", n),
-        type_mask=stack("type_allowed", n),
-        value_field=stack("value_field", n, -1).long(),
+        shallow_element=sp_rows * n + sp[:, 0],
+        shallow_field=sp_rows * nf + sp[:, 1],
+        shallow_feature=sp[:, 2],
+        shallow_value=torch.cat([e.shallow_value for e in encoded]).float(),
+        element_mask=stack("element_allowed", el_rows, n),
+        type_mask=stack("type_allowed", el_rows, n),
+        value_field=stack("value_field", el_rows, n, -1).long(),
     )

@@ -1,6 +1,8 @@
 """The QWeb deep Q network with optional shallow encodings (paper section 4.1, equations 1-3).
 
-Shapes: B batch, N elements, F fields, A attributes, T tokens, d embedding_dim, h hidden_dim.
+Shapes: B batch, N elements (padded), K real elements, F fields, A attributes, T tokens,
+d embedding_dim, h hidden_dim. Inside, elements are packed (K rows, ``agent.packing``); the
+Q values come out padded (B, N, ...), 0 on padding.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from agent.encoding import N_FLAGS, N_SHALLOW, ObsBatch, flag_count
+from agent.packing import BatchInputs, LSTMRun, ShallowEntries, prepare_batch
 
 
 @dataclass(frozen=True)
@@ -70,44 +73,12 @@ class QWebConfig:
                              f"{self.vocab_size} * {self.embedding_dim}")
 
 
-@dataclass
-class BatchInputs:
-    """What the network derives from a batch without its weights.
-
-    ``QWeb.prepare`` computes it; networks of one config (online and target) can share it for
-    the same batch, and ``forward`` computes it itself when not given. Words are looked up in
-    one embedding call (one dense gradient of the table instead of four): the non-padding
-    field tokens (Kf), then the non-padding element tokens (K), then the overlap words (M).
-
-    Attributes:
-        word_ids: (Kf + K + M,) token ids to look up.
-        field_rows: (Kf,) flat index ``b * 2F + j`` of each field token's key (j < F) or value (j >= F).
-        field_weights: (Kf,) its weight: 1 / the key's (or value's) non-padding tokens.
-        element_rows: (K,) flat element index ``b * N + i`` of each element token.
-        element_weights: (K,) its weight: 1 / its attribute's tokens / the element's non-empty attributes.
-        reverse: (B * N,) flat index reversing each tree within its own length, padding kept
-            last; the permutation is its own inverse.
-        shallow_element: (B, N, 2S) shallow element features with sibling means, or None.
-        shallow_field: (B, F, 2S) shallow field features with sibling means ((B, N, F, 2S) per
-            element and field with ``shallow_pairs``), or None.
-    """
-
-    word_ids: torch.Tensor
-    field_rows: torch.Tensor
-    field_weights: torch.Tensor
-    element_rows: torch.Tensor
-    element_weights: torch.Tensor
-    reverse: torch.Tensor
-    shallow_element: torch.Tensor | None
-    shallow_field: torch.Tensor | None
-
-
 class _Words(NamedTuple):
     """Word vectors of one batch from a single embedding lookup."""
 
     keys: torch.Tensor  # (B, F, d) mean embedding of each field key
     values: torch.Tensor  # (B, F, d) mean embedding of each field value
-    elements: torch.Tensor  # (B, N, d) element embedding
+    elements: torch.Tensor  # (K, d) element embedding
     overlap: torch.Tensor  # (M, d) overlap word embeddings, unweighted
 
 
@@ -158,8 +129,9 @@ class QWeb(nn.Module):
         self.field_fc = nn.Linear(2 * d, h)
         # u in p_f = softmax(u * E^f) (section 4.1, "Encoding DOM-Instruction Intersection").
         self.field_attention = nn.Parameter(torch.zeros(h))
-        # The biLSTM as two one-way LSTMs: padded batches run unpacked (packing is several times
-        # slower on CPU) and the backward one reads each tree reversed within its own length.
+        # The biLSTM as two one-way LSTMs over buckets of trees of similar length (PackedSequence
+        # runs without oneDNN on CPU, several times slower); the backward one reads each tree
+        # reversed within its own length.
         # value_match: a random password is a word seen in one episode only (and <unk> at test
         # time), so the embedding of its overlap is noise and a filled box looks like an empty
         # one. One "holds a field's value" flag into the biLSTM and one learned weight on the
@@ -168,8 +140,9 @@ class QWeb(nn.Module):
         # reads the same whether Tab 1 was already searched or not; which elements this
         # episode's actions touched makes that state whole.
         n_in = 2 * d + flag_count(config) + int(config.value_match)
-        self.lstm_forward = nn.LSTM(n_in, h // 2, batch_first=True)
-        self.lstm_backward = nn.LSTM(n_in, h // 2, batch_first=True)
+        # Time-major (no transposes); the state dict is the same either way.
+        self.lstm_forward = nn.LSTM(n_in, h // 2)
+        self.lstm_backward = nn.LSTM(n_in, h // 2)
         if config.value_match:
             self.value_match_weight = nn.Parameter(torch.zeros(()))
         self.element_fc = nn.Linear(h, h)
@@ -194,45 +167,19 @@ class QWeb(nn.Module):
             self.gate_v = nn.Parameter(torch.zeros(()))  # equation 3
 
     def prepare(self, batch: ObsBatch) -> BatchInputs:
-        """The weight-free part of the forward pass for ``batch`` (see ``BatchInputs``)."""
-        b, n = batch.element_valid.shape
-        dev = batch.element_tokens.device
-        # Field words: keys then values, mean over each one's non-padding tokens.
-        field_tokens = torch.cat([batch.key_tokens, batch.value_tokens], 1).flatten(0, 1)  # (B * 2F, T)
-        f_row, f_col = (field_tokens != 0).nonzero(as_tuple=True)  # (Kf,) each
-        f_count = (field_tokens != 0).sum(-1)  # (B * 2F,)
-        # Element words: mean over an attribute's tokens, then over the non-empty attributes.
-        # Only the non-padding tokens (most attributes are empty): far cheaper backward.
-        tokens = batch.element_tokens  # (B, N, A, T)
-        per_attr = (tokens != 0).sum(-1).reshape(b * n, -1)  # (B * N, A)
-        n_attr = (per_attr > 0).sum(-1)  # (B * N,)
-        flat = tokens.reshape(b * n, -1)  # (B * N, A * T)
-        e_row, e_col = (flat != 0).nonzero(as_tuple=True)  # (K,) each
-        e_weight = 1.0 / per_attr[e_row, e_col // tokens.shape[3]].float() / n_attr[e_row].float()
-        lengths = batch.element_valid.sum(1, keepdim=True)  # (B, 1)
-        pos = torch.arange(n, device=dev).expand(b, n)
-        rev = torch.where(pos < lengths, lengths - 1 - pos, pos)  # (B, N)
-        # A flat index_select: gather with an expanded index is several times slower on CPU.
-        reverse = (rev + torch.arange(b, device=dev)[:, None] * n).reshape(-1)  # (B * N,)
-        sh_el, sh_f = self._shallow_features(batch, self.config.shallow_pairs) if self.config.shallow else (None, None)
-        return BatchInputs(
-            word_ids=torch.cat([field_tokens[f_row, f_col], flat[e_row, e_col], batch.overlap_token]),
-            field_rows=f_row, field_weights=1.0 / f_count[f_row].float(),
-            element_rows=e_row, element_weights=e_weight,
-            reverse=reverse, shallow_element=sh_el, shallow_field=sh_f,
-        )
+        """The weight-free part of the forward pass for ``batch`` (see ``agent.packing.BatchInputs``)."""
+        c = self.config
+        return prepare_batch(batch, shallow=c.shallow, shallow_pairs=c.shallow_pairs, value_match=c.value_match)
 
     def _words(self, batch: ObsBatch, inputs: BatchInputs) -> _Words:
         """Every word vector the batch needs, from one lookup in the embedding table."""
-        b, n = batch.element_valid.shape
-        nf, d = batch.field_valid.shape[1], self.config.embedding_dim
-        kf, k = inputs.field_rows.numel(), inputs.element_rows.numel()
-        vectors = F.embedding(inputs.word_ids, self.embedding.weight)  # (Kf + K + M, d)
-        field_words, element_words, overlap = vectors.split([kf, k, vectors.shape[0] - kf - k])
+        b, nf, d = batch.batch_size, batch.field_valid.shape[1], self.config.embedding_dim
+        kf, ke, k = inputs.field_rows.numel(), inputs.element_rows.numel(), inputs.rows.numel()
+        vectors = F.embedding(inputs.word_ids, self.embedding.weight)  # (Kf + Ke + M, d)
+        field_words, element_words, overlap = vectors.split([kf, ke, vectors.shape[0] - kf - ke])
         fields = vectors.new_zeros(b * 2 * nf, d).index_add(
             0, inputs.field_rows, field_words * inputs.field_weights[:, None]).reshape(b, 2 * nf, d)
-        elements = vectors.new_zeros(b * n, d).index_add(
-            0, inputs.element_rows, element_words * inputs.element_weights[:, None]).reshape(b, n, d)
+        elements = vectors.new_zeros(k, d).index_add(0, inputs.element_rows, element_words * inputs.element_weights[:, None])
         return _Words(keys=fields[:, :nf], values=fields[:, nf:], elements=elements, overlap=overlap)
 
     def encode_fields(self, batch: ObsBatch, inputs: BatchInputs | None = None, words: _Words | None = None) -> torch.Tensor:
@@ -243,10 +190,15 @@ class QWeb(nn.Module):
 
     def encode_elements(self, batch: ObsBatch, fields: torch.Tensor, inputs: BatchInputs | None = None,
                         words: _Words | None = None) -> torch.Tensor:
-        """DOM tree encoding: [E_C, element embedding, flags] -> biLSTM -> FC + tanh -> (B, N, h)."""
+        """DOM tree encoding: [E_C, element embedding, flags] -> biLSTM -> FC + tanh -> (B, N, h), 0 on padding."""
         inputs = self.prepare(batch) if inputs is None else inputs
+        packed = self._encode_packed(batch, fields, inputs, words)  # (K, h)
+        return _unpack(packed, inputs.rows, batch.element_valid.numel()).reshape(*batch.element_valid.shape, -1)
+
+    def _encode_packed(self, batch: ObsBatch, fields: torch.Tensor, inputs: BatchInputs,
+                       words: _Words | None = None, elements: torch.Tensor | None = None) -> torch.Tensor:
+        """``encode_elements`` on the real elements only -> (K, h), or on element ``elements`` (B,) of each tree -> (B, h)."""
         words = self._words(batch, inputs) if words is None else words
-        b, n = batch.element_valid.shape
         # Conditional encoding E_C(i) = sum_f p_f E(f, D(i)) with E(f, D(i)) the overlap words'
         # embeddings averaged per attribute, then over attributes (weights precomputed).
         logits = fields @ self.field_attention  # (B, F)
@@ -254,25 +206,42 @@ class QWeb(nn.Module):
         p = torch.softmax(logits, -1).reshape(-1)  # (B * F,)
         coef = batch.overlap_weight * p[batch.overlap_field]  # (M,)
         overlap = words.overlap * coef[:, None]  # (M, d)
-        cond = overlap.new_zeros(b * n, overlap.shape[1]).index_add(0, batch.overlap_element, overlap)
-        cond = cond.reshape(b, n, -1)  # (B, N, d)
+        cond = overlap.new_zeros(inputs.rows.numel(), overlap.shape[1]).index_add(0, inputs.overlap_rows, overlap)  # (K, d)
 
-        parts = [cond, words.elements, batch.element_flags[..., :N_FLAGS]]
+        parts = [cond, words.elements, inputs.element_flags[:, :N_FLAGS]]
         if self.config.value_match:
-            parts.append((batch.value_field >= 0).float()[..., None])  # (B, N, 1)
+            parts.append(inputs.value_held)  # (K, 1)
         if self.config.acted_flag:  # last, so --init-from a run without it only appends an input
-            parts.append(batch.element_flags[..., N_FLAGS:])  # (B, N, 1)
-        x = torch.cat(parts, -1)  # (B, N, 2d + flags [+ 1])
+            parts.append(inputs.element_flags[:, N_FLAGS:])  # (K, 1)
+        x = torch.cat(parts, -1)  # (K, 2d + flags [+ 1])
         # Linearised tree in document pre-order (section 4.1, "Encoding DOM Trees").
-        fwd, _ = self.lstm_forward(x)  # (B, N, h / 2); padding comes last, so never read
-        x_rev = x.reshape(b * n, -1).index_select(0, inputs.reverse).reshape(b, n, -1)
-        bwd, _ = self.lstm_backward(x_rev)  # (B, N, h / 2), in reversed order
-        bwd = bwd.reshape(b * n, -1).index_select(0, inputs.reverse).reshape(b, n, -1)
-        out = torch.cat([fwd, bwd], -1)  # (B, N, h)
-        return torch.tanh(self.element_fc(out))  # (B, N, h)
+        plan = inputs.lstm
+        # One element per tree: each direction reads its tree only up to that element.
+        runs = (plan.forward, plan.backward) if elements is None else plan.at(elements.cpu().numpy(), x.device)
+        x = torch.cat([x, x.new_zeros(1, x.shape[1])])  # (K + 1, I): row K is what padding slots read
+        fwd = self._run_lstm(self.lstm_forward, x, runs[0])  # (K or B, h / 2)
+        bwd = self._run_lstm(self.lstm_backward, x, runs[1])
+        return torch.tanh(self.element_fc(torch.cat([fwd, bwd], -1)))  # (K or B, h)
+
+    @staticmethod
+    def _run_lstm(lstm: nn.LSTM, x: torch.Tensor, run: LSTMRun) -> torch.Tensor:
+        """One LSTM over the buckets of ``run``, reading rows of ``x`` (K + 1, I) -> (run.out.numel(), H)."""
+        if not run.shapes:
+            return x.new_zeros(run.out.numel(), lstm.hidden_size)
+        slots = x.index_select(0, run.index)  # (R, I)
+        sizes = [t * b for t, b in run.shapes]
+        # The op nn.LSTM calls, called directly: the module's own checks cost ~70 us a call, and a
+        # TD update makes 16 calls.
+        params = [lstm.weight_ih_l0, lstm.weight_hh_l0, lstm.bias_ih_l0, lstm.bias_hh_l0]
+        outs = []
+        for chunk, (t, b) in zip(slots.split(sizes), run.shapes, strict=True):
+            h0 = x.new_zeros(1, b, lstm.hidden_size)
+            out, _, _ = torch.lstm(chunk.view(t, b, -1), (h0, h0), params, True, 1, 0.0, lstm.training, False, False)
+            outs.append(out.view(t * b, -1))
+        return torch.cat([*outs, x.new_zeros(1, lstm.hidden_size)]).index_select(0, run.out)
 
     def shallow_q(self, batch: ObsBatch, inputs: BatchInputs | None = None) -> tuple[torch.Tensor, torch.Tensor]:
-        """Shallow Q values (section 4.1, "Incorporating Shallow Encodings").
+        """Shallow Q values (section 4.1, "Incorporating Shallow Encodings"), padded (0 on padding).
 
         The shallow matrix holds word-level similarities of each (element, field) pair, with the
         mean over the element's siblings appended. Summed over fields it gives an element vector,
@@ -285,96 +254,75 @@ class QWeb(nn.Module):
         Returns:
             (B, N) Q_shallow(s, a_D) and (B, F) Q_shallow(s, a_T) ((B, N, F) with ``shallow_pairs``).
         """
-        if inputs is None or inputs.shallow_element is None:
-            element_vec, field_vec = self._shallow_features(batch, self.config.shallow_pairs)
-        else:
-            element_vec, field_vec = inputs.shallow_element, inputs.shallow_field
-        if self.config.shallow_context:
-            element_vec = torch.cat([element_vec, self._others_max(element_vec, batch.element_valid),
-                                     batch.element_flags], -1)  # (B, N, 2S + k + flags)
-        q_el = torch.tanh(self.shallow_element_fc(element_vec)).squeeze(-1)  # (B, N)
-        q_f = torch.tanh(self.shallow_field_fc(field_vec)).squeeze(-1)  # (B, F)
-        return q_el * self.shallow_element_scale, q_f * self.shallow_field_scale
+        inputs = self.prepare(batch) if inputs is None or inputs.shallow is None else inputs
+        q_el, q_f = self._shallow_q_packed(batch, inputs)  # (K,), (B, F) or (K, F)
+        shape = batch.element_valid.shape
+        q_el = _unpack(q_el, inputs.rows, batch.element_valid.numel()).reshape(shape)
+        if self.config.shallow_pairs:
+            q_f = _unpack(q_f, inputs.rows, batch.element_valid.numel()).reshape(*shape, -1)
+        return q_el, q_f
 
-    def _others_max(self, element_vec: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
-        """Per element and context unit, the largest value any other valid element has -> (B, N, k).
+    def _shallow_q_packed(self, batch: ObsBatch, inputs: BatchInputs) -> tuple[torch.Tensor, torch.Tensor]:
+        """``shallow_q`` on the real elements: (K,) and (B, F) ((K, F) with ``shallow_pairs``)."""
+        if inputs.shallow is None:  # prepared by a network without shallow encodings
+            inputs = prepare_batch(batch, shallow=True, shallow_pairs=self.config.shallow_pairs, value_match=False)
+        sh, k, fc = inputs.shallow, inputs.rows.numel(), self.shallow_element_fc
+        if self.config.shallow_context:
+            z = F.relu(_shallow_linear(self.shallow_context_fc.weight, sh, k) + self.shallow_context_fc.bias)  # (K, k)
+            rest = torch.cat([self._others_max(z, batch, inputs), inputs.element_flags], -1)  # (K, k + flags)
+            pre = _shallow_linear(fc.weight[:, :2 * N_SHALLOW], sh, k) + F.linear(rest, fc.weight[:, 2 * N_SHALLOW:],
+                                                                                 fc.bias)
+        else:
+            pre = _shallow_linear(fc.weight, sh, k) + fc.bias  # (K, 1)
+        q_el = torch.tanh(pre).squeeze(-1)  # (K,)
+        if self.config.shallow_pairs:
+            nf = batch.field_valid.shape[1]
+            q_f = torch.tanh(_shallow_linear(self.shallow_field_fc.weight, sh, k, nf) + self.shallow_field_fc.bias)
+        else:
+            q_f = torch.tanh(self.shallow_field_fc(inputs.shallow_field))  # (B, F, 1)
+        return q_el * self.shallow_element_scale, q_f.squeeze(-1) * self.shallow_field_scale
+
+    def _others_max(self, z: torch.Tensor, batch: ObsBatch, inputs: BatchInputs) -> torch.Tensor:
+        """Per element and context unit of ``z`` (K, k), the largest value any other element of its page has -> (K, k).
 
         The units are ReLUs, so 0 stands for padding and for an element with no others.
         """
-        z = F.relu(self.shallow_context_fc(element_vec)) * valid[..., None].to(element_vec.dtype)  # (B, N, k)
-        n = z.shape[1]
+        b, n = batch.element_valid.shape
+        padded = _unpack(z, inputs.rows, b * n).reshape(b, n, -1)  # (B, N, k)
         if n < 2:
             return torch.zeros_like(z)
-        top = z.topk(2, dim=1)  # values and indices (B, 2, k)
+        top = padded.topk(2, dim=1)  # values and indices (B, 2, k)
         first, second = top.values[:, :1], top.values[:, 1:2]  # (B, 1, k) each
         is_top = torch.arange(n, device=z.device)[None, :, None] == top.indices[:, :1]  # (B, N, k)
-        return torch.where(is_top, second, first)
+        return torch.where(is_top, second, first).reshape(b * n, -1).index_select(0, inputs.rows)  # (K, k)
 
-    @staticmethod
-    def _shallow_features(batch: ObsBatch, pairs: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
-        """The shallow features summed over fields (B, N, 2S) and over elements (B, F, 2S), siblings appended.
-
-        With ``pairs`` the second is per element and field, (B, N, F, 2S): the pair's own features
-        and their mean over the element's siblings.
-        """
-        s = batch.shallow  # (B, N, F, S)
-        b, n = batch.element_valid.shape
-        own = torch.arange(n, device=s.device).expand(b, n)
-        group = torch.where(batch.parent >= 0, batch.parent, n + own)  # (B, N) sibling group
-        count = s.new_zeros(b, 2 * n).scatter_add(1, group, batch.element_valid.float())
-        inv_sib = 1.0 / (count.gather(1, group) - 1.0).clamp(min=1.0)  # (B, N) 1 / siblings
-        # Sibling means are linear in s, so both sums are taken on the small reduced tensors.
-        per_element = s.sum(2)  # (B, N, S): own features summed over fields
-        flat_group = (group + torch.arange(b, device=s.device)[:, None] * 2 * n).reshape(-1)  # (B * N,)
-        total = per_element.new_zeros(b * 2 * n, s.shape[3]).index_add(0, flat_group, per_element.reshape(b * n, -1))
-        sib_element = (total.index_select(0, flat_group).reshape(b, n, -1) - per_element) * inv_sib[:, :, None]
-        element_vec = torch.cat([per_element, sib_element], -1)  # (B, N, 2S)
-        if pairs:
-            flat = s.reshape(b * n, -1)  # (B * N, F * S)
-            pair_total = flat.new_zeros(b * 2 * n, flat.shape[1]).index_add(0, flat_group, flat)
-            sib_pair = (pair_total.index_select(0, flat_group) - flat).reshape(s.shape) * inv_sib[:, :, None, None]
-            return element_vec, torch.cat([s, sib_pair], -1)  # (B, N, F, 2S)
-        # Summed over elements, element i's features enter every sibling j's mean with weight
-        # inv_sib[j]: coefficient sum_{j in group(i)} inv_sib[j] - inv_sib[i].
-        group_inv = inv_sib.new_zeros(b, 2 * n).scatter_add(1, group, inv_sib)
-        coef = group_inv.gather(1, group) - inv_sib  # (B, N)
-        sib_field = torch.einsum("bn,bnfs->bfs", coef, s)  # (B, F, S)
-        field_vec = torch.cat([s.sum(1), sib_field], -1)  # (B, F, 2S)
-        return element_vec, field_vec
-
-    def forward(self, batch: ObsBatch, inputs: BatchInputs | None = None) -> QOutput:
+    def forward(self, batch: ObsBatch, inputs: BatchInputs | None = None,
+                elements: torch.Tensor | None = None) -> QOutput:
         """Q values for every atomic action of every observation in ``batch``.
 
         Args:
             batch: a collated batch.
             inputs: ``self.prepare(batch)``, when already computed (by a network of the same config).
+            elements: (B,) one element of each observation: only its Q values are computed, the
+                other elements' entries are meaningless. A TD loss reads one element per
+                observation: the heads and their backward then cost B rows instead of K, and each
+                direction of the biLSTM reads its tree only up to that element.
         """
         mf = self.config.max_fields
+        b, n = batch.element_valid.shape
         nf = batch.field_valid.shape[1]
         if nf > mf:
             raise ValueError(f"batch has {nf} fields > config.max_fields {mf}")
         inputs = self.prepare(batch) if inputs is None else inputs
         words = self._words(batch, inputs)
         fields = self.encode_fields(batch, words=words)  # (B, F, h)
-        elements = self.encode_elements(batch, fields, inputs, words)  # (B, N, h)
-        fv = batch.field_valid.float()  # (B, F)
-        # Context matrix M: pairwise similarity of element and field encodings.
-        m = torch.einsum("bnh,bfh->bnf", elements, fields)  # (B, N, F)
-        if self.config.value_match:
-            holds = F.one_hot(batch.value_field.clamp(min=-1) + 1, nf + 1)[..., 1:]  # (B, N, F)
-            m = m + self.value_match_weight * holds.to(m.dtype)
-        m = m * fv[:, None, :]
-        rows = F.pad(m, (0, mf - nf))  # (B, N, max_fields)
-        q_element = (self.element_q_fc(rows)[..., :nf] * fv[:, None, :]).sum(-1)  # (B, N)
-        kind_in = torch.cat([rows, elements], -1) if self.config.kind_from_element else rows
-        q_kind = self.kind_q_fc(kind_in)  # (B, N, 2)
-        q_field = m  # (B, N, F): Q(s, a_T | a_D) = M
-        if self.config.shallow:
-            sh_el, sh_f = self.shallow_q(batch, inputs)  # (B, N), (B, F)
-            gu, gv = torch.sigmoid(self.gate_u), torch.sigmoid(self.gate_v)
-            q_element = q_element * (1 - gu) + sh_el * gu  # equation 2
-            sh_f = sh_f if self.config.shallow_pairs else sh_f[:, None, :]  # (B, N, F) or (B, 1, F)
-            q_field = q_field * (1 - gv) + sh_f * gv  # equation 3
+        if elements is None:  # rows R: every element (K)
+            at, flat = None, inputs.rows
+        else:  # rows R: the given element of each observation (B)
+            flat = torch.arange(b, device=elements.device) * n + elements
+            at = inputs.packed_of.index_select(0, flat)
+        enc = self._encode_packed(batch, fields, inputs, words, elements)  # (R, h)
+        q_element, q_kind, q_field = self._heads(batch, inputs, fields, enc, at, flat)
         em = batch.element_mask & batch.element_valid  # (B, N)
         can_type = em & batch.type_mask & batch.field_valid.any(1, keepdim=True)
         kind_mask = torch.stack([em, can_type], -1)  # (B, N, 2)
@@ -390,3 +338,68 @@ class QWeb(nn.Module):
             q_element=q_element, q_kind=q_kind, q_field=q_field, element_mask=em,
             kind_mask=kind_mask, field_mask=batch.field_valid,
         )
+
+    def _heads(self, batch: ObsBatch, inputs: BatchInputs, fields: torch.Tensor, enc: torch.Tensor,
+               at: torch.Tensor | None, flat: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The three Q heads (uncentred) of the R elements encoded in ``enc`` (R, h), padded.
+
+        ``at`` (R,) is their packed index (None: R = K, every element) and ``flat`` (R,) their
+        padded one. Returns (B, N) Q(s, a_D), (B, N, 2) Q(s, a_C | a_D), (B, N, F) Q(s, a_T | a_D).
+        """
+        mf, nf = self.config.max_fields, batch.field_valid.shape[1]
+        b, n = batch.element_valid.shape
+
+        def rows_of(t: torch.Tensor) -> torch.Tensor:
+            return t if at is None else t.index_select(0, at)
+
+        fv = rows_of(inputs.field_valid)  # (R, F)
+        # Context matrix M: pairwise similarity of element and field encodings.
+        own_fields = fields if at is not None else \
+            fields.reshape(b, -1).index_select(0, inputs.row_batch).reshape(-1, nf, fields.shape[2])  # (R, F, h)
+        # Multiply and sum rather than bmm: K batched (F, h) x (h, 1) products run several times slower.
+        m = (own_fields * enc[:, None, :]).sum(-1)  # (R, F)
+        if self.config.value_match:
+            m = m + self.value_match_weight * rows_of(inputs.holds)
+        m = m * fv
+        padded_m = F.pad(m, (0, mf - nf))  # (R, max_fields)
+        q_element = (self.element_q_fc(padded_m)[:, :nf] * fv).sum(-1)  # (R,)
+        kind_in = torch.cat([padded_m, enc], -1) if self.config.kind_from_element else padded_m
+        q_kind = self.kind_q_fc(kind_in)  # (R, 2)
+        q_field = _unpack(m, flat, b * n).reshape(b, n, nf)  # (B, N, F): Q(s, a_T | a_D) = M
+        if self.config.shallow:
+            sh_el, sh_f = self._shallow_q_packed(batch, inputs)  # (K,), (B, F) or (K, F)
+            gu, gv = torch.sigmoid(self.gate_u), torch.sigmoid(self.gate_v)
+            q_element = q_element * (1 - gu) + rows_of(sh_el) * gu  # equation 2
+            # Padded, as equation 3's field term is one vector per page (padding rows get it too).
+            sh_f = _unpack(rows_of(sh_f), flat, b * n).reshape(b, n, nf) if self.config.shallow_pairs \
+                else sh_f[:, None, :]
+            q_field = q_field * (1 - gv) + sh_f * gv  # equation 3
+        return _unpack(q_element, flat, b * n).reshape(b, n), _unpack(q_kind, flat, b * n).reshape(b, n, 2), q_field
+
+
+def _shallow_linear(weight: torch.Tensor, sh: ShallowEntries, k: int, nf: int | None = None) -> torch.Tensor:
+    """``weight`` (O, 2S) times each element's shallow vector [own, sibling mean] -> (K, O).
+
+    With ``nf``, times each (element, field) pair's -> (K, F, O). The map is linear, so it is
+    summed from the non-zero entries (about a thousand a batch) instead of made dense (K x 2S).
+    """
+    s = N_SHALLOW
+    own_w = weight[:, :s].t().index_select(0, sh.feature) * sh.value[:, None]  # (E, O)
+    sib_w = weight[:, s:2 * s].t().index_select(0, sh.feature) * sh.value[:, None]
+    cell, group_cell, group, inv_sib = sh.element, sh.entry_group, sh.group, sh.inv_sib
+    if nf is not None:  # cells are (element, field) pairs
+        cell, group_cell = cell * nf + sh.field, group_cell * nf + sh.field
+        group = (group[:, None] * nf + torch.arange(nf, device=group.device)).reshape(-1)  # (K * F,)
+        inv_sib = inv_sib.repeat_interleave(nf)
+    cells, out = group.numel(), weight.shape[0]
+    own = own_w.new_zeros(cells, out).index_add(0, cell, own_w)  # (cells, O)
+    own_sib = sib_w.new_zeros(cells, out).index_add(0, cell, sib_w)
+    # Each group's sum of sibling terms, less the element's own: its siblings' sum.
+    groups = sib_w.new_zeros(2 * cells, out).index_add(0, group_cell, sib_w)
+    total = own + (groups.index_select(0, group) - own_sib) * inv_sib[:, None]
+    return total if nf is None else total.reshape(k, nf, out)
+
+
+def _unpack(packed: torch.Tensor, rows: torch.Tensor, size: int) -> torch.Tensor:
+    """Packed rows (K, ...) back to ``size`` flat padded rows (size, ...), 0 on padding."""
+    return packed.new_zeros(size, *packed.shape[1:]).index_copy(0, rows, packed)

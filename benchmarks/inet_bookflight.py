@@ -19,9 +19,8 @@ import torch
 
 from agent import Vocabulary
 from agent.inet import INET, INETConfig
-from trainers.meta.inet_trainer import evaluate_inet_checkpoint
 from trainers.evaluation.bench import machine
-from trainers.meta.inet_trainer import INETTrainer, Instructor, evaluate_instructions
+from trainers.meta.inet_trainer import INETTrainer, Instructor, evaluate_inet_checkpoint, evaluate_instructions
 from trainers.meta.instruction_env import InstructionSample, collect_pool
 from trainers.run.config import CurriculumConfig, DQNConfig, RewardConfig
 from trainers.run.seeding import eval_seed

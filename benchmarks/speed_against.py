@@ -29,7 +29,9 @@ ROOT = Path(__file__).resolve().parents[1]
 def bench(tree: Path, task: str, seconds: float) -> float:
     """Steps per second of ``qweb bench`` run from ``tree``."""
     env = dict(os.environ, PYTHONPATH=str(tree))
-    r = subprocess.run([sys.executable, "-m", "trainers.cli.main", "bench", "--task", task, "--seconds", str(seconds),
+    # Each tree's own command line, whichever layout it has (trainers/cli.py before the rooms of issue 18).
+    module = "trainers.cli.main" if (Path(tree) / "trainers" / "cli" / "main.py").exists() else "trainers.cli"
+    r = subprocess.run([sys.executable, "-m", module, "bench", "--task", task, "--seconds", str(seconds),
                         "--json"], cwd=tree, env=env, capture_output=True, text=True, timeout=600)
     if r.returncode != 0:
         raise SystemExit(f"bench in {tree} failed: {r.stderr.strip()}")

@@ -1,11 +1,12 @@
 """The DQN learner's pieces (paper Algorithm 2).
 
-The TD update, the behaviour policy, n-step returns and the target-network sync;
-``trainers.dqn.trainer.Trainer`` runs them in its loop.
+The TD loss and update, the :class:`Learner` a trainer has (networks, optimizer, replay),
+the behaviour policy, n-step returns and the target-network sync.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import torch
@@ -25,6 +26,53 @@ from trainers.evaluation.policy import greedy_actions
 from trainers.run.config import DQNConfig
 
 
+def _q_of(net: torch.nn.Module, batch: Any, inputs: Any, actions: torch.Tensor) -> Any:
+    """``net``'s Q output for reading the composite Q of ``actions`` (B, 3) only.
+
+    QWeb then computes its heads for the acted-on element of each observation alone (B rows instead
+    of every element); any other network (a test's stand-in) gives its whole output.
+    """
+    if isinstance(net, QWeb):
+        return net(batch, inputs, elements=actions[:, 0])
+    return net(batch, inputs)
+
+
+def qweb_td_loss(model: QWeb, target: QWeb, sample: Any, config: DQNConfig) -> tuple[torch.Tensor, torch.Tensor]:
+    """The Huber TD loss of QWeb's composite Q on a replayed batch (equation 1), and the Q of the taken actions.
+
+    The target is double-DQN's when ``config.double_q`` (the online net picks, the target values),
+    clipped to ``config.value_clip``, discounted by ``gamma ** n_steps`` (rewards are n-step sums)
+    and masked by ``1 - done``.
+    """
+    batch, next_batch = collate(sample.obs), collate(sample.next_obs)
+    q_taken = composite_q(_q_of(model, batch, None, sample.actions), sample.actions)  # (B,)
+    with torch.no_grad():
+        # The weight-free part of the next batch's forward pass, computed once for both nets.
+        next_inputs = target.prepare(next_batch)
+        if config.double_q:
+            # Double DQN: the online net picks the best composite action, the target values it.
+            next_actions = best_composite_actions(model(next_batch, next_inputs))  # (B, 3)
+            next_value = composite_q(_q_of(target, next_batch, next_inputs, next_actions), next_actions)  # (B,)
+        else:
+            next_value = max_composite_q(target(next_batch, next_inputs))  # (B,)
+        if config.value_clip > 0:
+            next_value = next_value.clamp(-config.value_clip, config.value_clip)
+        # Rewards are n-step sums; a non-final transition always spans exactly n_steps steps.
+        discount = config.gamma ** config.n_steps
+        td_target = sample.rewards + discount * (1.0 - sample.dones) * next_value
+    return F.smooth_l1_loss(q_taken, td_target), q_taken
+
+
+def gradient_step(model: torch.nn.Module, optimizer: torch.optim.Optimizer, loss: torch.Tensor, q_taken: torch.Tensor,
+                  max_grad_norm: float) -> dict[str, float]:
+    """Backpropagate ``loss``, clip the gradient norm (as Stable-Baselines3 does) and step; returns the logged losses."""
+    optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_(model.parameters(), max_grad_norm)
+    optimizer.step()
+    return {"losses/td_loss": loss.item(), "losses/q_values": q_taken.mean().item()}
+
+
 def td_update(
     model: QWeb, target: QWeb, optimizer: torch.optim.Optimizer, rb: ReplayBuffer, config: DQNConfig
 ) -> dict[str, float]:
@@ -33,30 +81,69 @@ def td_update(
     Returns:
         ``losses/td_loss`` and ``losses/q_values`` (mean composite Q of the taken actions).
     """
-    sample = rb.sample(config.batch_size)
-    batch, next_batch = collate(sample.obs), collate(sample.next_obs)
-    q_taken = composite_q(model(batch), sample.actions)  # (B,)
-    with torch.no_grad():
-        # The weight-free part of the next batch's forward pass, computed once for both nets.
-        next_inputs = target.prepare(next_batch)
-        q_next = target(next_batch, next_inputs)
-        if config.double_q:
-            # Double DQN: the online net picks the best composite action, the target values it.
-            next_actions = best_composite_actions(model(next_batch, next_inputs))  # (B, 3)
-            next_value = composite_q(q_next, next_actions)  # (B,)
-        else:
-            next_value = max_composite_q(q_next)  # (B,)
-        if config.value_clip > 0:
-            next_value = next_value.clamp(-config.value_clip, config.value_clip)
-        # Rewards are n-step sums; a non-final transition always spans exactly n_steps steps.
-        discount = config.gamma ** config.n_steps
-        td_target = sample.rewards + discount * (1.0 - sample.dones) * next_value
-    loss = F.smooth_l1_loss(q_taken, td_target)
-    optimizer.zero_grad(set_to_none=True)
-    loss.backward()
-    torch.nn.utils.clip_grad_norm_(model.parameters(), config.max_grad_norm)
-    optimizer.step()
-    return {"losses/td_loss": loss.item(), "losses/q_values": q_taken.mean().item()}
+    loss, q_taken = qweb_td_loss(model, target, rb.sample(config.batch_size), config)
+    return gradient_step(model, optimizer, loss, q_taken, config.max_grad_norm)
+
+
+LossFn = Callable[[torch.nn.Module, torch.nn.Module, Any, DQNConfig], tuple[torch.Tensor, torch.Tensor]]
+"""``(model, target, sample, config) -> (loss, q of the taken actions)``: a learner's TD loss."""
+
+
+class Learner:
+    """What a DQN trainer has: the online and target networks, Adam, the replay buffer and the update count.
+
+    Both trainers hold one: :class:`trainers.dqn.trainer.Trainer` with QWeb and
+    :func:`qweb_td_loss`, INET training (``trainers.meta.inet_trainer``) with INET and its
+    one-step loss. :meth:`after_step` is steps 3 to 5 of the loop (sample, update, sync target).
+
+    Args:
+        model: the online network.
+        target: a second network of the same shape (its weights are copied from ``model``).
+        dqn: the learner config (step size, buffer, intervals, seed).
+        loss: the TD loss.
+        fused: Adam's fused kernel (one pass over each tensor instead of ~10; measured on 2 cores:
+            0.7 ms a step instead of 6-8 ms, most of it the 20000-row embedding table).
+    """
+
+    def __init__(self, model: torch.nn.Module, target: torch.nn.Module, dqn: DQNConfig, loss: LossFn,
+                 fused: bool = True) -> None:
+        self.model, self.target, self.dqn, self.loss = model, target, dqn, loss
+        self.target.load_state_dict(self.model.state_dict())
+        self.target.requires_grad_(False)
+        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=dqn.learning_rate, fused=fused)
+        self.rb = ReplayBuffer(dqn.buffer_size, seed=dqn.seed)
+        self.updates = 0
+
+    def update(self) -> dict[str, float]:
+        """One gradient step on a replayed batch."""
+        loss, q_taken = self.loss(self.model, self.target, self.rb.sample(self.dqn.batch_size), self.dqn)
+        self.updates += 1
+        return gradient_step(self.model, self.optimizer, loss, q_taken, self.dqn.max_grad_norm)
+
+    def after_step(self, global_step: int, learning_rate: float) -> dict[str, float] | None:
+        """After env step ``global_step``: update every ``train_freq`` steps from ``learning_starts``, sync the target.
+
+        Returns the last update's losses, or None when this step had no update.
+        """
+        dqn, last = self.dqn, None
+        if global_step >= dqn.learning_starts and global_step % dqn.train_freq == 0:
+            set_learning_rate(self.optimizer, learning_rate)
+            for _ in range(dqn.gradient_steps):
+                last = self.update()
+        if global_step % dqn.target_update_interval == 0:
+            sync_target(self.model, self.target, dqn.tau)
+        return last
+
+    def state(self) -> dict[str, Any]:
+        """The networks' and the optimizer's state, as a checkpoint stores them."""
+        return {"model": self.model.state_dict(), "target": self.target.state_dict(),
+                "optimizer": self.optimizer.state_dict()}
+
+    def load(self, model: dict, target: dict, optimizer: dict) -> None:
+        """Take back what :meth:`state` gave (a checkpoint's model, target and optimizer)."""
+        self.model.load_state_dict(model)
+        self.target.load_state_dict(target)
+        self.optimizer.load_state_dict(optimizer)
 
 
 def behaviour_actions(q: QOutput, config: DQNConfig, eps: float, gen: torch.Generator) -> torch.Tensor:
