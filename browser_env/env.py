@@ -11,7 +11,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from browser_env.actions import ActionKind, WebAction
+from browser_env.actions import ActionKind, WebAction, action_dict, action_row
 from browser_env.rewards import FAILURE_REWARD, potential_reward, task_reward
 from browser_env.session import BrowserCrashedError, PageScriptError, PageTimeoutError
 from browser_env.spaces import action_space, observation_space, to_element
@@ -299,8 +299,8 @@ class WebEnv(gym.Env):
             web = action
         else:
             try:
-                index, kind, field = int(action["element"]), int(action["kind"]), int(action.get("field", 0))
-            except (KeyError, TypeError, ValueError) as exc:
+                index, kind, field = action_row(action)
+            except (AttributeError, KeyError, TypeError, ValueError) as exc:
                 raise ValueError(f"action must be a dict with element, kind, field (got {action!r})") from exc
             elements = self._obs["elements"]
             if not 0 <= index < len(elements):
@@ -339,7 +339,7 @@ class WebEnv(gym.Env):
             )
         page_field = max(0, a["field"])
         field = self._page_field.index(page_field) if page_field in self._page_field else 0
-        return {"element": refs.index(a["ref"]), "kind": 0 if a["kind"] == "click" else 1, "field": field}
+        return action_dict((refs.index(a["ref"]), ActionKind.CLICK if a["kind"] == "click" else ActionKind.TYPE, field))
 
     def set_instruction_fields(self, fields: list[tuple[str, str]] | list[list[str]]) -> None:
         """Replace the instruction the agent sees and types from, for the rest of the episode.

@@ -16,6 +16,7 @@ import numpy as np
 import torch
 
 from agent import NoopMemory, page_key
+from browser_env.actions import action_dict, action_row
 from browser_env.rewards import potential_reward
 from trainers.dqn.collect import SingleEnv, VectorEnvs
 from trainers.dqn.episode import Episode
@@ -106,7 +107,7 @@ class TrainingEpisodes:
         ep.enc = next_enc
         ep.reward += float(reward)
         ep.length += 1
-        ep.actions.append([int(x) for x in row.tolist()])
+        ep.actions.append(list(action_row(action_dict(row))))
         return done, ready
 
     def resume(self, envs: SingleEnv | VectorEnvs, episodes: list[Episode | None], running: list[dict | None]) -> None:
@@ -127,8 +128,7 @@ class TrainingEpisodes:
                          nstep=NStepAccumulator(self.dqn.n_steps, self.dqn.gamma), noops=self.noop_memory(),
                          key=page_key(obs), seed=int(saved["seed"]), options=saved["options"])
             for action in saved["actions"]:
-                step = {"element": action[0], "kind": action[1], "field": action[2]}
-                done, _ = self.advance(ep, torch.tensor(action), envs.step([step])[0], replay=True)
+                done, _ = self.advance(ep, torch.tensor(action), envs.step([action_dict(action)])[0], replay=True)
                 if done:
                     raise CheckpointError(f"{self.where}: replaying the running episode ended it early; the page "
                                           "does not give the same steps for the same seed and actions")

@@ -52,6 +52,7 @@ from tqdm import tqdm
 
 from agent import QWeb, QWebConfig, Vocabulary, collate, encode_observation
 from browser_env import env_id
+from browser_env.actions import action_dict
 from trainers.dqn.collect import IDLE_ACTION, SingleEnv, VectorEnvs, make_training_envs
 from trainers.dqn.episode import Episode, TrainResult
 from trainers.dqn.episodes import TrainingEpisodes
@@ -281,6 +282,7 @@ class Trainer:
         dqn, n = self.dqn, self.dqn.num_envs
         envs = self.make_envs()
         bar = tqdm(total=self.total_steps, initial=self.global_step, unit="step", disable=not self.progress)
+        worker = UpdateWorker(self.learner, self.timers) if dqn.overlap_updates else None
         try:
             every = list(range(n))
             with self.timers.time("env"):
@@ -297,7 +299,6 @@ class Trainer:
             self.collector.start(envs, episodes, [i for i in every if episodes[i] is None], self.global_step,
                                  self.episodes)
             last: dict[str, float] = {}
-            worker = UpdateWorker(self.learner, self.timers) if dqn.overlap_updates else None
             while self.global_step < self.total_steps:
                 # 1. collect: one step of the behaviour policy in every running env (Algorithm 2:
                 # sample Cat(o)), one forward pass for all of them.
@@ -311,7 +312,7 @@ class Trainer:
                     rows = behaviour_actions(q, dqn, eps, self.gen)  # (len(running), 3)
                 actions = [IDLE_ACTION] * n
                 for i, row in zip(running, rows, strict=True):
-                    actions[i] = {"element": int(row[0]), "kind": int(row[1]), "field": int(row[2])}
+                    actions[i] = action_dict(row)
                 if worker is not None:  # the last batch's updates, while the browser steps (trainers.dqn.overlap)
                     worker.start(self.pending_updates)
                     self.pending_updates = []

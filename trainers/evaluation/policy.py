@@ -8,6 +8,7 @@ from typing import Any
 import torch
 
 from agent import NoopMemory, QOutput, best_composite_actions, collate, encode_observation, page_key, select_actions
+from browser_env.actions import action_dict, action_row
 from trainers.run.checkpoint import load_policy
 
 
@@ -83,8 +84,7 @@ class GreedyPolicy:
 
     def action_from_q(self, q: QOutput) -> dict:
         """The greedy env action of a batch-of-one ``QOutput``."""
-        e, k, f = greedy_actions(q, self.greedy)[0].tolist()
-        return {"element": int(e), "kind": int(k), "field": int(f)}
+        return action_dict(greedy_actions(q, self.greedy)[0])
 
     def begin(self, seed: int) -> None:
         """A new episode: forget its no-ops."""
@@ -106,7 +106,7 @@ class GreedyPolicy:
         self.noops.observe(key)
         q = self.noops.exclude(q, key)
         action = self.action_from_q(q)
-        self.noops.acted(key, (action["element"], action["kind"], action["field"]))
+        self.noops.acted(key, action_row(action))
         return action, q
 
     def act(self, env: Any, obs: dict, info: dict | None = None) -> dict:
