@@ -132,8 +132,9 @@ def table(result: dict) -> str:
     lines.append("")
     for label, part in result["trees"].items():
         s = part["summary"]
+        steps, secs = s["mean_steps_to_threshold"], s["mean_seconds_to_threshold"]
         lines.append(f"- {label}: reached on {s['reached']} of {s['seeds']} seeds; mean to threshold "
-                     f"{s['mean_steps_to_threshold']} steps, {s['mean_seconds_to_threshold']} s; mean run "
+                     f"{'-' if steps is None else f'{steps:.0f}'} steps, {'-' if secs is None else f'{secs:.1f}'} s; mean run "
                      f"{s['mean_train_seconds']:.0f} s; test success mean {s['mean_test_success']:.3f} "
                      f"(min {s['min_test_success']:.2f}, max {s['max_test_success']:.2f})")
     if "ratio" in result:
