@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from agent import NoopMemory, page_key
-from browser_env.actions import action_dict, action_row
+from browser_env.actions import action_dict
 from browser_env.rewards import potential_reward
 from trainers.dqn.collect import SingleEnv, VectorEnvs
 from trainers.dqn.episode import Episode
@@ -107,7 +107,7 @@ class TrainingEpisodes:
         ep.enc = next_enc
         ep.reward += float(reward)
         ep.length += 1
-        ep.actions.append(list(action_row(action_dict(row))))
+        ep.actions.append([int(x) for x in row.tolist()])  # kept for a resume to replay
         return done, ready
 
     def resume(self, envs: SingleEnv | VectorEnvs, episodes: list[Episode | None], running: list[dict | None]) -> None:
