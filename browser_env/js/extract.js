@@ -26,6 +26,30 @@
 
   function rootElement() { return getById(document, 'area') || document.body; }
 
+  // What a page shows at the top level of <body>, outside the task area: widget libraries move
+  // their pop-ups there (jQuery UI appends dialogs, date pickers and autocomplete menus to <body>),
+  // and a user sees them as part of the page. The official core's own furniture is left out, as its
+  // getDOMInfo leaves it out: the reward display, click canvas, start cover and the query. So is
+  // what only a screen reader reads: a live region clipped to a pixel or less (jQuery UI's
+  // autocomplete keeps one there, saying "No search results." long after its episode).
+  const FURNITURE = lookup(['reward-display', 'click-canvas', 'sync-task-cover', 'query']);
+  function popupRoots(root) {
+    const body = document.body;
+    const out = [];
+    if (!body || root === body) return out;
+    let holder = root;
+    while (holder.parentElement !== null && holder.parentElement !== body) holder = holder.parentElement;
+    if (holder.parentElement !== body) return out;
+    const kids = body.children;
+    for (let i = 0; i < kids.length; i++) {
+      const c = kids[i];
+      if (c === holder || SKIP[c.tagName] === true || FURNITURE[c.id] === true) continue;
+      const rect = getRect(c);
+      if (rect.width > 1 && rect.height > 1) out[out.length] = c;
+    }
+    return out;
+  }
+
   // How each text attribute of an element dict is read: (element, lower-case tag) -> string.
   // Which attributes there are, and their order, is browser_env/elements.py's ELEMENT_ATTRIBUTES
   // (ELEMENTS.attributes); `text` is filled in once the leaves are known.
@@ -72,9 +96,18 @@
     const active = document.activeElement;
     const root = rootElement();
     if (!root) return { elements: out, dropped: 0, hidden: 0, total: 0, cap: cap };
-    // A flat stack of (element, parent ref, depth) triples, popped in document order.
-    const stack = [root, -1, 0];
-    let top = 3;
+    // A flat stack of (element, parent ref, depth) triples, popped in document order. The
+    // pop-ups at the bottom come out after the area's subtree, as the root's last children.
+    const stack = [];
+    let top = 0;
+    const popups = popupRoots(root);
+    if (popups.length > 0) {
+      const rootRef = refFor(root);
+      for (let i = popups.length - 1; i >= 0; i--) {
+        stack[top++] = popups[i]; stack[top++] = rootRef; stack[top++] = 1;
+      }
+    }
+    stack[top++] = root; stack[top++] = -1; stack[top++] = 0;
     while (top > 0) {
       const depth = stack[--top];
       const parent = stack[--top];

@@ -132,3 +132,24 @@ def test_a_wrong_answer_fails(browser):
         assert (reward, terminated, info["success"]) == (-1.0, True, False)
     finally:
         env.close()
+
+
+@pytest.mark.browser
+def test_a_widget_moved_out_of_the_area_is_seen_and_clickable(browser):
+    # jQuery UI appends its dialog to <body>, outside #area: the observation must hold it as a user
+    # sees it, below the area root, and a click on its close button must end the episode a success.
+    env = browser_env.make_env("miniwob:click-dialog")
+    try:
+        for seed in (1, 2):
+            obs, _ = env.reset(seed=seed)
+            elements = obs["elements"]
+            assert elements[0]["id"] == "area"
+            dialog = [i for i, e in enumerate(elements) if "ui-dialog " in e["class"] + " "]
+            assert len(dialog) == 1 and elements[dialog[0]]["depth"] == 1 and elements[dialog[0]]["parent"] == 0
+            texts = {e["text"] for e in elements}
+            assert "No search results." not in texts and "Episodes done:" not in texts  # no screen-reader or core furniture
+            close = _element(obs, "button", "Close")
+            obs, reward, terminated, _, info = env.step({"element": close, "kind": 0, "field": 0})
+            assert (reward, terminated, info["success"]) == (1.0, True, True)
+    finally:
+        env.close()

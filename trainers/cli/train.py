@@ -90,7 +90,8 @@ def _init_checkpoint(spec: TrainSpec, out: Path, progress: bool) -> str | None:
     stage_ckpt = stage_out / "checkpoint.pt"
     if stage_ckpt.exists():
         ckpt = load_checkpoint(stage_ckpt)
-        done = ckpt.counters["global_step"] >= int((ckpt.extra.get("run") or {}).get("steps", 0))
+        done = (ckpt.counters["global_step"] >= int((ckpt.extra.get("run") or {}).get("steps", 0))
+                or (ckpt.extra.get("stop_rule") or {}).get("stopped_at") is not None)
         stage = None if done else resumed_spec(ckpt)  # a finished stage is only read, never resumed
     else:
         stage, done = fresh_spec(preset=name, seed=spec.configs["dqn"].seed), False
@@ -117,11 +118,16 @@ def _train_in(spec: TrainSpec, out: Path, resume: bool, progress: bool) -> int:
         env_kwargs={"element_cap": spec.element_cap}, init_from=init_from, run_info=spec.run_info(),
     )
     result = trainer.run()
+    if result.stopped_early is not None and not result.eval:
+        print(f"{spec.task}: the run in {out} stopped early at step {result.stopped_early} (dqn.stop_success); "
+              "nothing to do")
+        return 0
     summary = {
         "task": spec.task,
         "preset": spec.preset,
         "global_step": result.global_step,
         "episodes": result.episodes,
+        "stopped_early": result.stopped_early,
         "eval": result.eval,
         "time": {k: round(v, 2) for k, v in result.timers.items()},
         "out": result.out_dir,
@@ -130,7 +136,9 @@ def _train_in(spec: TrainSpec, out: Path, resume: bool, progress: bool) -> int:
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     ev = result.eval
     print(
-        f"{spec.task}: {result.global_step} steps, {result.episodes} episodes; greedy eval on "
+        f"{spec.task}: {result.global_step} steps"
+        f"{' (stopped early: dqn.stop_success held)' if result.stopped_early is not None else ''}, "
+        f"{result.episodes} episodes; greedy eval on "
         f"{ev.get('episodes', 0)} validation seeds: success {ev.get('success_rate', float('nan')):.3f}, "
         f"mean reward {ev.get('mean_reward', float('nan')):.3f}"
     )

@@ -23,6 +23,8 @@ class TrainResult:
     """Cumulative seconds per activity."""
     out_dir: str
     """The run folder."""
+    stopped_early: int | None = None
+    """The env step where the stop rule (``DQNConfig.stop_success``) ended the run; None: it ran to the end."""
 
 
 @dataclass

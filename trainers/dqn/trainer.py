@@ -66,6 +66,7 @@ from trainers.run.config import CurriculumConfig, DQNConfig, RewardConfig
 from trainers.run.folder import BEST_NAME, RunFolder
 from trainers.run.metrics import EpisodeWindow, MetricsWriter, Timers
 from trainers.run.seeding import EVAL_SEED_BASE, capture_rng, restore_rng, seed_everything, train_seed
+from trainers.run.stopping import StopRule
 
 logger = logging.getLogger(__name__)
 
@@ -134,6 +135,7 @@ class Trainer:
         self.elapsed_before = 0.0
         self.last_eval: dict[str, Any] = {}
         self.best_score: tuple[float, ...] | None = None
+        self.stop = StopRule(dqn.stop_success, dqn.stop_evals)  # early stopping on validation; restored on resume
         self.init_from = str(init_from) if init_from else None
         self.window = EpisodeWindow(100)  # restored on resume, so the logged means continue as they were
         self.running_at_save: list[dict | None] = []  # restored on resume (``resume_running``)
@@ -186,6 +188,7 @@ class Trainer:
                 "running": [e.replay_state() if e is not None else None for e in self._episodes]
                 if self.dqn.num_envs == 1 else [],
                 **({"init_from": self.init_from} if self.init_from else {}),
+                "stop_rule": self.stop.state(),
                 **({"pending_updates": [list(u) for u in self.pending_updates]} if self.pending_updates else {}),
                 **extra,
             },
@@ -236,6 +239,7 @@ class Trainer:
         self.running_at_save = list(ckpt.extra.get("running") or [])
         self.pending_updates = [(int(s), float(lr)) for s, lr in ckpt.extra.get("pending_updates") or []]
         self.best_score = self.folder.best_score()
+        self.stop.load(ckpt.extra.get("stop_rule"))
         logger.info("resumed %s at step %d, episode %d", self.out, self.global_step, self.episodes)
 
     def elapsed(self) -> float:
@@ -280,6 +284,9 @@ class Trainer:
         """Train until ``total_steps`` env steps; checkpoint and evaluate along the way."""
         self._t0 = time.perf_counter()
         dqn, n = self.dqn, self.dqn.num_envs
+        if self.stop.stopped_at is not None:  # a resume of a run its stop rule ended: nothing to do
+            logger.info("the run in %s stopped early at step %d (dqn.stop_success)", self.out, self.stop.stopped_at)
+            return self._result()
         envs = self.make_envs()
         bar = tqdm(total=self.total_steps, initial=self.global_step, unit="step", disable=not self.progress)
         worker = UpdateWorker(self.learner, self.timers) if dqn.overlap_updates else None
@@ -299,7 +306,7 @@ class Trainer:
             self.collector.start(envs, episodes, [i for i in every if episodes[i] is None], self.global_step,
                                  self.episodes)
             last: dict[str, float] = {}
-            while self.global_step < self.total_steps:
+            while self.global_step < self.total_steps and self.stop.stopped_at is None:
                 # 1. collect: one step of the behaviour policy in every running env (Algorithm 2:
                 # sample Cat(o)), one forward pass for all of them.
                 eps = exploration_eps(dqn, self.total_steps, self.global_step)
@@ -371,6 +378,9 @@ class Trainer:
                     self.evaluate(envs.eval_env())
                     self.keep_best()
                     next_eval = self._next_multiple(dqn.eval_interval)
+                    if self.stop.observe(self.global_step, self.last_eval["success_rate"]):
+                        self.metrics.write(self.global_step, {"train/stopped_early": self.global_step})
+                        break  # episodes still running are dropped, as at the end of a run
                 if dqn.checkpoint_interval > 0 and self.global_step >= next_ckpt:
                     if any(e is not None for e in episodes):
                         continue  # the ended envs wait until no episode runs (module docstring)
@@ -389,7 +399,11 @@ class Trainer:
                 worker.close()
             bar.close()
             envs.close()
-        return TrainResult(self.global_step, self.episodes, self.last_eval, dict(self.timers.seconds), str(self.out))
+        return self._result()
+
+    def _result(self) -> TrainResult:
+        return TrainResult(self.global_step, self.episodes, self.last_eval, dict(self.timers.seconds), str(self.out),
+                           self.stop.stopped_at)
 
     def _next_multiple(self, interval: int) -> int:
         """The first multiple of ``interval`` above the current step."""

@@ -141,6 +141,10 @@ class DQNConfig:
     """Env steps between greedy evaluations (0 = only at the end)."""
     eval_episodes: int = bounded(20, ge=1, le=100_000)
     """Held-out episodes per evaluation."""
+    stop_success: float = bounded(0.0, ge=0, le=1)
+    """Stop early once stop_evals evaluations in a row reach this validation success (0 = run to the end)."""
+    stop_evals: int = bounded(2, ge=1, le=1000)
+    """Evaluations in a row at stop_success or above that end the run early."""
     checkpoint_interval: int = bounded(1000, ge=0)
     """Env steps between checkpoints (written at the next episode end)."""
     log_interval: int = bounded(100, ge=1)
