@@ -60,7 +60,7 @@ def run_task(task: str, preset: str, sets: list[str], seeds: list[int], episodes
     per_seed = []
     for seed in seeds:
         folder = runs / ("general" if preset == GENERAL else "paper") / task / f"seed-{seed}"
-        train_seed_run(preset, seed, folder, sets)
+        train_seed_run(preset, seed, folder, sets, loaded.version)
         policy = folder / "best.pt" if (folder / "best.pt").exists() else folder / "checkpoint.pt"
         ev = read_test_once(folder, policy, lambda p=policy: evaluate_greedy(
             env_id(loaded.task), p, episodes, test_seed(0), per_episode=True), episodes)

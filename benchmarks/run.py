@@ -34,15 +34,22 @@ from trainers.run.seeding import test_seed
 IQM_MIN_SEEDS = 5
 
 
-def train_seed_run(preset: str, seed: int, out: Path, sets: list[str]) -> None:
-    """``qweb train --preset PRESET --seed S --out OUT`` (``--resume`` when OUT holds a checkpoint)."""
+def train_seed_run(preset: str, seed: int, out: Path, sets: list[str], version: int) -> None:
+    """``qweb train --preset PRESET --seed S --out OUT`` (``--resume`` when OUT holds a checkpoint).
+
+    A run trained by another version of the preset file is refused, not resumed or reused.
+    """
     from trainers.cli.main import main as qweb
 
     if (out / "checkpoint.pt").exists():
         from trainers.run.checkpoint import load_checkpoint
 
         ckpt = load_checkpoint(out / "checkpoint.pt")
-        if ckpt.counters["global_step"] >= int((ckpt.extra.get("run") or {}).get("steps", 0)):
+        trained_by = (ckpt.extra.get("run") or {}).get("preset_version")
+        if trained_by != version:
+            raise SystemExit(f"run.py: {out} was trained by version {trained_by} of {preset}, which is now version "
+                             f"{version}: move that folder away or give another --runs")
+        if ckpt.finished:
             return  # this seed is trained already
         argv = ["train", "--out", str(out), "--resume", "--no-progress"]
     else:
@@ -160,7 +167,7 @@ def main(argv: list[str] | None = None) -> int:
     per_seed = []
     for seed in args.seeds:
         run = Path(args.runs) / args.preset / f"seed-{seed}"
-        train_seed_run(args.preset, seed, run, args.sets)
+        train_seed_run(args.preset, seed, run, args.sets, preset.version)
         policy = run / "best.pt" if (run / "best.pt").exists() else run / "checkpoint.pt"
         ev = read_test_once(run, policy, lambda p=policy: evaluate_greedy(
             env_id(preset.task), p, args.episodes, test_seed(0), per_episode=True), args.episodes)

@@ -86,3 +86,22 @@ def test_the_official_table_sets_each_task_beside_the_published_figures_and_mean
     assert lines[3] == "| click-button | 90.0 (80-100) | 3 | `miniwob/click-button/qweb` | 100 | 100 | 100 | 98 |"
     assert lines[4] == "| mean over the 1 tasks every column reports | 90.0 | | | 100.0 | 100.0 | 100.0 | 98.0 |"
     assert {suite_py.paper_preset(t) for t in suite_py.PAPER_TASKS} <= set(suite_py.list_presets())
+
+
+def _checkpoint_of(folder: Path, version: int, step: int, steps: int, stopped_at: int | None = None) -> None:
+    from trainers.run.checkpoint import Checkpoint, save_checkpoint
+
+    folder.mkdir(parents=True)
+    extra = {"run": {"preset": "click-button/qweb", "preset_version": version, "steps": steps},
+             "stop_rule": {"streak": 2 if stopped_at else 0, "stopped_at": stopped_at}}
+    save_checkpoint(folder / "checkpoint.pt", Checkpoint(task="click-button", model={}, target={}, optimizer={}, vocab={},
+                                                         configs={}, counters={"global_step": step}, extra=extra))
+
+
+def test_a_seed_trained_by_another_preset_version_is_refused_and_a_finished_one_is_kept(run_py, tmp_path):
+    _checkpoint_of(tmp_path / "old", version=1, step=10000, steps=10000)
+    with pytest.raises(SystemExit, match="trained by version 1 of click-button/qweb, which is now version 2"):
+        run_py.train_seed_run("click-button/qweb", 0, tmp_path / "old", [], 2)
+    _checkpoint_of(tmp_path / "stopped", version=2, step=1500, steps=10000, stopped_at=1500)
+    run_py.train_seed_run("click-button/qweb", 0, tmp_path / "stopped", [], 2)  # ended by its stop rule: not resumed
+    assert sorted(p.name for p in (tmp_path / "stopped").iterdir()) == ["checkpoint.pt"]

@@ -90,8 +90,7 @@ def _init_checkpoint(spec: TrainSpec, out: Path, progress: bool) -> str | None:
     stage_ckpt = stage_out / "checkpoint.pt"
     if stage_ckpt.exists():
         ckpt = load_checkpoint(stage_ckpt)
-        done = (ckpt.counters["global_step"] >= int((ckpt.extra.get("run") or {}).get("steps", 0))
-                or (ckpt.extra.get("stop_rule") or {}).get("stopped_at") is not None)
+        done = ckpt.finished
         stage = None if done else resumed_spec(ckpt)  # a finished stage is only read, never resumed
     else:
         stage, done = fresh_spec(preset=name, seed=spec.configs["dqn"].seed), False

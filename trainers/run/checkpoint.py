@@ -62,6 +62,13 @@ class Checkpoint:
     extra: dict[str, Any] = field(default_factory=dict)
     """Other plain values (elapsed time, ...)."""
 
+    @property
+    def finished(self) -> bool:
+        """Whether the run is over: at the steps it was started for, or ended by its stop rule (``dqn.stop_success``)."""
+        if (self.extra.get("stop_rule") or {}).get("stopped_at") is not None:
+            return True
+        return self.counters["global_step"] >= int((self.extra.get("run") or {}).get("steps", 0))
+
 
 def save_checkpoint(path: str | os.PathLike, ckpt: Checkpoint) -> None:
     """Write a checkpoint with its digest, atomically: to a temp file in the same folder, then ``os.replace``.
