@@ -12,7 +12,9 @@ subset can be run at any time.
 - ``--paper`` (the default without TASKs): the paper's thirteen with the paper's variants, each
   its own preset ``miniwob/<task>/qweb`` (``miniwob/click-pie/se``, ``miniwob/social-media-all/se-ar``).
 - ``--general``: every TASK with the one general preset ``miniwob/qweb``, only ``run.task`` set,
-  no per-task tuning.
+  no per-task tuning. Without TASKs, the sweep: every registered official task but those
+  ``official_sweep.json`` leaves out, each with its reason (drag, coordinates, pixels, text the
+  instruction does not hold, keys no action sends).
 
 Success is the share of test episodes whose raw reward is +1, never the official env's
 time-decayed reward. The table sets each task beside the published figures of
@@ -44,6 +46,18 @@ ANCHORS = json.loads((Path(__file__).with_name("official_anchors.json")).read_te
 COLUMNS = (("qweb_paper_percent", "QWeb paper", 1.0), ("wge_percent", "WGE", 1.0), ("cc_net", "CC-Net", 100.0),
            ("human", "human", 100.0))
 """Published columns: (key in the anchors, heading, factor to percent)."""
+SWEEP = json.loads((Path(__file__).with_name("official_sweep.json")).read_text())
+
+
+def sweep_tasks() -> list[str]:
+    """The general sweep: every registered official task that ``official_sweep.json`` does not leave out."""
+    from browser_env.official import official_tasks
+
+    registered = sorted(t.removeprefix("miniwob:") for t in official_tasks())
+    unknown = sorted(set(SWEEP["excluded"]) - set(registered))
+    if unknown:
+        raise SystemExit(f"official_suite: official_sweep.json leaves out tasks the package does not have: {unknown}")
+    return [t for t in registered if t not in SWEEP["excluded"]]
 
 
 def paper_preset(task: str) -> str:
@@ -126,9 +140,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs", default="runs/official")
     ap.add_argument("--out", default="results/official")
     args = ap.parse_args(argv)
-    tasks = [t.removeprefix("miniwob:") for t in args.tasks] or list(PAPER_TASKS)
-    if args.general and not args.tasks:
-        raise SystemExit("official_suite: --general needs the tasks to sweep")
+    tasks = [t.removeprefix("miniwob:") for t in args.tasks] or (sweep_tasks() if args.general else list(PAPER_TASKS))
     out = Path(args.out) / ("general" if args.general else "paper")
     out.mkdir(parents=True, exist_ok=True)
     for task in tasks:

@@ -105,3 +105,16 @@ def test_a_seed_trained_by_another_preset_version_is_refused_and_a_finished_one_
     _checkpoint_of(tmp_path / "stopped", version=2, step=1500, steps=10000, stopped_at=1500)
     run_py.train_seed_run("click-button/qweb", 0, tmp_path / "stopped", [], 2)  # ended by its stop rule: not resumed
     assert sorted(p.name for p in (tmp_path / "stopped").iterdir()) == ["checkpoint.pt"]
+
+
+def test_the_general_sweep_is_every_official_task_but_those_left_out_with_a_reason(suite_py):
+    pytest.importorskip("miniwob")
+    from browser_env.official import official_tasks
+
+    sweep = suite_py.sweep_tasks()
+    left_out = suite_py.SWEEP["excluded"]
+    registered = {t.removeprefix("miniwob:") for t in official_tasks()}
+    assert set(sweep) | set(left_out) == registered and not set(sweep) & set(left_out)
+    assert set(left_out.values()) <= set(suite_py.SWEEP["reasons"])  # every one of them has a stated reason
+    assert set(suite_py.PAPER_TASKS) <= set(sweep)  # the paper's thirteen are clicks and typing
+    assert {"drag-box", "draw-line", "copy-paste"} <= set(left_out)
