@@ -43,8 +43,6 @@ _FUNCTION_MAX_FIELDS = {
     "enter-time": 1,
     "use-autocomplete": 2,
     "use-autocomplete-nodelay": 2,
-    "email-inbox-forward-nl": 1,  # natural-language variant: no fields
-    "email-inbox-forward-nl-turk": 1,
 }
 
 # Why a task's episode is not a function of its seed under the adapter (the virtual
@@ -93,6 +91,11 @@ _MADE_DETERMINISTIC = {
 
 # Continuous-score tasks rarely reach the full raw reward that counts as success.
 _CONTINUOUS = ("bisect-angle", "circle-center")
+_UTTERANCE_WORDS = ("email-inbox-forward-nl", "email-inbox-forward-nl-turk", "email-inbox-nl-turk")
+"""Tasks whose package extractor never gives a field (natural-language instructions, by design):
+their instruction is the utterance's words, each its own field (``word 1`` ... ``word 12``), so the
+encoder reads them like any field and Type can type any one word (a name, say)."""
+UTTERANCE_WORD_FIELDS = 12
 
 
 @dataclass(frozen=True)
@@ -108,6 +111,9 @@ class PackageFields:
         """Fields of ``utterance``; empty (with a warning) when the package cannot parse it."""
         from miniwob.fields import get_field_extractor
 
+        if self.task in _UTTERANCE_WORDS:
+            words = re.findall(r"[^\s.,;:!?\"']+(?:'[^\s.,;:!?\"']+)?", utterance)
+            return [(f"word {i + 1}", w) for i, w in enumerate(words[:UTTERANCE_WORD_FIELDS])]
         try:
             pairs = get_field_extractor(self.task)(utterance)
         except ValueError as exc:
@@ -180,6 +186,8 @@ def max_fields(name: str) -> int:
 
     if name in _FUNCTION_MAX_FIELDS:
         return _FUNCTION_MAX_FIELDS[name]
+    if name in _UTTERANCE_WORDS:
+        return UTTERANCE_WORD_FIELDS
     if name.startswith("flight."):
         return 8
     try:
@@ -212,11 +220,13 @@ def _spec(name: str, root: Path, package_flags: dict[str, bool]) -> TaskSpec:
         page=page_path(name),
         root=root,
         description=doc.get("description", "") or f"official MiniWoB++ task {name}",
-        instruction="fields from the package's extractor: " + (doc.get("utterance fields", "") or "(none)"),
+        instruction=(f"the utterance's words, one field each (at most {UTTERANCE_WORD_FIELDS}): the package's extractor "
+                     "gives none" if name in _UTTERANCE_WORDS else
+                     "fields from the package's extractor: " + (doc.get("utterance fields", "") or "(none)")),
         success="the page's raw reward is 1 (no time decay); any other end is a failure",
         # Long enough for the task's fields plus a closing click; the page's own
         # timeout is dormant, so this limit is what ends a stalled episode.
-        max_steps=max(10, 3 * n_fields + 3),
+        max_steps=max(10, 3 * (max_fields("email-inbox") if name in _UTTERANCE_WORDS else n_fields) + 3),
         max_fields=n_fields,
         source="miniwob",
         mount=MOUNT,

@@ -153,3 +153,13 @@ def test_a_widget_moved_out_of_the_area_is_seen_and_clickable(browser):
             assert (reward, terminated, info["success"]) == (1.0, True, True)
     finally:
         env.close()
+
+
+def test_a_natural_language_task_reads_the_utterance_words_as_fields():
+    # The package's extractor gives no field for the -nl tasks by design; the agent still needs the names.
+    spec = get_task("miniwob:email-inbox-forward-nl")
+    fields = spec.fields_from_utterance("Send Jaime the email from Kellia.")
+    assert fields == [("word 1", "Send"), ("word 2", "Jaime"), ("word 3", "the"), ("word 4", "email"),
+                      ("word 5", "from"), ("word 6", "Kellia")]
+    assert spec.max_fields == 12 and spec.max_steps == get_task("miniwob:email-inbox").max_steps
+    assert len(spec.fields_from_utterance(" ".join(["w"] * 20))) == 12
