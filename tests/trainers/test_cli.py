@@ -127,3 +127,21 @@ def test_train_refuses_a_curriculum_where_the_oracle_has_nothing_to_solve(tmp_pa
     assert r.returncode == 2 and r.stderr.count("\n") == 1
     assert f"--curriculum {kind} needs goal items" in r.stderr and "click-test has none" in r.stderr
     assert not (out / "checkpoint.pt").exists()
+
+
+def test_record_takes_a_form_and_its_spec_like_a_task(tmp_path):
+    out = tmp_path / "rec"
+    r = qweb("record", "--form", "examples/forms/contact.html", "--spec", "examples/forms/contact.json",
+             "--policy", "oracle", "--episodes", "2", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "recorded 2 episodes of oracle (2 successes)" in r.stdout
+    folders = sorted(p for p in out.iterdir() if p.is_dir())
+    assert len(folders) == 2 and all((f / "report.html").exists() and (f / "trace.jsonl").exists() for f in folders)
+    assert (out / "index.html").exists()
+    for args, message in ((("--form", "examples/forms/contact.html"), "--form and --spec go together"),
+                          (("--form", "no/such.html", "--spec", "examples/forms/contact.json"), "no such file"),
+                          ((), "say which task")):
+        bad = tmp_path / "bad"
+        r = qweb("record", *args, "--policy", "oracle", "--out", str(bad))
+        assert r.returncode == 2 and message in r.stderr and r.stderr.count("\n") == 1, r.stderr
+        assert not bad.exists()  # refused before the folder is made

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from trainers.cli.arg_types import element_cap, episode_seed, int_in
-from trainers.cli.common import make_policy
+from trainers.cli.common import add_task_arguments, make_env, make_policy
 from trainers.evaluation.policy import GreedyPolicy
 from trainers.run.out_folder import claim_out_folder
 
@@ -16,7 +16,7 @@ HELP = 'record episodes'
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``qweb record``."""
-    parser.add_argument("--task", required=True, help="task name")
+    add_task_arguments(parser)
     parser.add_argument("--policy", required=True, help="oracle, random, or a checkpoint path")
     parser.add_argument("--avoid-loops", action="store_true",
                         help="a checkpoint acts without repeating an action in a page state it has been in this episode")
@@ -31,20 +31,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Record episodes with screenshots, traces and HTML reports. Returns the exit status."""
-    from browser_env import make_env
+    from browser_env.forms import load_form_spec
     from browser_env.tasks import get_task
     from trainers.evaluation.record import record
 
-    get_task(args.task)  # an unknown task is refused before the folder is touched
+    # An unknown task, a missing page or a bad spec is refused before the folder is touched.
+    if args.form is not None or args.spec is not None:
+        if args.form is None or args.spec is None:
+            raise ValueError("--form and --spec go together: the page and its JSON spec")
+        if not Path(args.form).is_file():
+            raise ValueError(f"--form {args.form}: no such file")
+        load_form_spec(args.spec)
+    elif args.task is None:
+        raise ValueError("say which task: --task T, or --form page.html --spec spec.json")
+    else:
+        get_task(args.task)
     policy = make_policy(args.policy, args.avoid_loops)
     with claim_out_folder(args.out, "record", overwrite=args.overwrite) as out:
-        env = make_env(args.task, element_cap=args.element_cap)
+        env = make_env(args.task, args.form, args.spec, element_cap=args.element_cap)
+        name = env.unwrapped.task.name
         try:
             results = record(env, policy, args.episodes, out, seed=args.seed)
         finally:
             env.close()
     wins = sum(r["success"] for r in results)
     kind = "greedy checkpoint" if isinstance(policy, GreedyPolicy) else args.policy
-    print(f"{args.task}: recorded {len(results)} episodes of {kind} ({wins} successes) in {args.out}")
+    print(f"{name}: recorded {len(results)} episodes of {kind} ({wins} successes) in {args.out}")
     print(f"open {Path(args.out) / 'index.html'}")
     return 0
