@@ -28,6 +28,7 @@
   // The submit element ends the episode; a real form submission would navigate away.
   addListener(document, 'submit', function (ev) { preventDefault(ev); QWEB.finish(); }, true);
   addListener(document, 'click', function (ev) {
+    if (!spec.submit) return;   // qweb fill without --submit: a form submission or the step limit ends it
     const submit = querySelector(document, spec.submit);
     if (submit && ev.target && (ev.target === submit || contains(submit, ev.target))) {
       preventDefault(ev);
@@ -39,7 +40,7 @@
     keepPage: true,
     setup: function (rng) {
       instruction = spec.instructions[floor(rng() * spec.instructions.length)];
-      find(spec.submit);
+      if (spec.submit) find(spec.submit);
       for (let i = 0; i < spec.goal.length; i++) find(spec.goal[i].selector);
       return { fields: instruction.fields, utterance: instruction.utterance };
     },
@@ -58,6 +59,6 @@
       if (item.check === 'checked' || item.check === 'clicked') return { kind: 'click', element: el };
       return null;
     },
-    oracleFinish: function () { return { kind: 'click', element: find(spec.submit) }; },
+    oracleFinish: function () { return spec.submit ? { kind: 'click', element: find(spec.submit) } : null; },
   });
 })();

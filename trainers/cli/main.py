@@ -18,6 +18,7 @@ from trainers.cli import (
     config,
     demo,
     eval_inet,
+    fill,
     presets,
     record,
     show,
@@ -30,7 +31,7 @@ from trainers.cli.common import OneLineParser
 
 COMMANDS: dict[str, ModuleType] = {
     "tasks": tasks, "presets": presets, "config": config, "train": train, "eval": eval_cmd, "record": record,
-    "show": show, "demo": demo, "bench": bench, "train-inet": train_inet, "eval-inet": eval_inet,
+    "fill": fill, "show": show, "demo": demo, "bench": bench, "train-inet": train_inet, "eval-inet": eval_inet,
 }
 """Each ``qweb`` command and the module that implements it."""
 

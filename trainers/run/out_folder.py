@@ -62,11 +62,13 @@ class FolderKind:
     """Whether the command has ``--overwrite`` (a refusal only suggests what can be typed)."""
 
 
+_RECORD_FILES = ("index.html", *(f"{_EPISODE}/{name}" for name in (
+    "step_*.png", "final.png", "trace.jsonl", "report.html", "report.html.tmp")))
 KINDS: dict[str, FolderKind] = {
     "train": FolderKind(_TRAIN_FILES, "checkpoint.pt", "a qweb train run"),
     "train-inet": FolderKind((*_TRAIN_FILES, "pool.json", "eval_pool.json"), "checkpoint.pt", "a qweb train-inet run"),
-    "record": FolderKind(("index.html", *(f"{_EPISODE}/{name}" for name in (
-        "step_*.png", "final.png", "trace.jsonl", "report.html", "report.html.tmp"))), None, "a qweb recording"),
+    "record": FolderKind(_RECORD_FILES, None, "a qweb recording"),
+    "fill": FolderKind(("fill.json", *_RECORD_FILES), None, "a qweb fill"),
     # A demo's train/ and record/ are folders of their own (kinds train and record).
     "demo": FolderKind(("eval.json",), None, "a qweb demo", overwrite_flag=False),
 }
