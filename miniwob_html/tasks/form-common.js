@@ -85,7 +85,7 @@
     const c = made.control;
     entry.control = c;
     entry.holder = made.holder;
-    c.setAttribute('data-fg', entry.slot);
+    if (entry.slot) c.setAttribute('data-fg', entry.slot);
     const sem = rng.choice(entry.ids);
     const id = named(rng, page.naming.id, sem);
     if (id) c.id = page.prefix + id;
@@ -259,7 +259,13 @@
     };
     const pageMode = rng.choice(LABEL_MODES);
     ep = { entries: order(rng, drawn.entries), over: false, page: page };
-    const nodes = ep.entries.map(function (e) {
+    const shown = ep.entries.slice();
+    // Boxes the instruction does not name (Phone, Company, ...) stay empty: distractors.
+    for (const f of rng.sample(family.optional || [], rng.int(0, 3))) {
+      if (rng() < 0.5) continue;
+      shown.splice(rng.int(0, shown.length + 1), 0, { spec: f, key: null, slot: null, label: rng.choice(f.labels), ids: f.ids });
+    }
+    const nodes = shown.map(function (e) {
       return fieldNodes(rng, page, e, rng() < 0.25 ? rng.choice(LABEL_MODES) : pageMode);
     });
     const form = el('form', { novalidate: '' });
@@ -269,7 +275,7 @@
     if (fcls) form.className = fcls;
     form.addEventListener('submit', function (ev) { ev.preventDefault(); });
     if (rng() < 0.75) form.appendChild(el(rng.choice(['div', 'h3']), { class: 'fg-title' }, rng.choice(family.titles)));
-    form.appendChild(layOut(rng, page, ep.entries, nodes));
+    form.appendChild(layOut(rng, page, shown, nodes));
     const actions = el('div', { class: 'fg-actions' });
     ep.submit = submitControl(rng, page, rng.choice(family.submits), family.submitId, function () {
       ep.over = true;

@@ -27,14 +27,19 @@ def make_env(task: str | None, form: str | None = None, spec: str | None = None,
 
 
 def make_policy(spec: str, avoid_loops: bool = False) -> Policy:
-    """``oracle``, ``random`` or a checkpoint path (``avoid_loops``: act with the loop memory)."""
+    """``oracle``, ``random``, ``pretrained:NAME`` or a checkpoint path (``avoid_loops``: act with the loop memory)."""
     if spec == "oracle":
         return OraclePolicy()
     if spec == "random":
         return RandomPolicy()
+    if spec.startswith("pretrained:"):
+        from trainers.pretrained import resolve
+
+        return make_checkpoint_policy(resolve(spec), avoid_loops=avoid_loops)
     path = Path(spec)
     if not path.exists():
-        raise ValueError(f"--policy must be oracle, random or an existing checkpoint file; {spec!r} is none of these")
+        raise ValueError(f"--policy must be oracle, random, pretrained:NAME or an existing checkpoint file; {spec!r} is "
+                         "none of these")
     return make_checkpoint_policy(path, avoid_loops=avoid_loops)
 
 

@@ -14,7 +14,7 @@ from trainers.cli.common import add_task_arguments, make_env, make_policy
 from trainers.evaluation.rollout import run_episodes
 from trainers.run.seeding import TEST_SEED_BASE
 
-HELP = 'evaluate a policy (oracle, random or a checkpoint)'
+HELP = 'evaluate a policy (oracle, random, pretrained:NAME or a checkpoint)'
 """The line ``qweb --help`` shows for this command."""
 
 
@@ -37,7 +37,7 @@ def success_by(rows: list[dict], key: Callable[[dict], str]) -> dict[str, dict]:
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``qweb eval``."""
     add_task_arguments(p)
-    p.add_argument("--policy", default="oracle", help="oracle, random, or a checkpoint path")
+    p.add_argument("--policy", default="oracle", help="oracle, random, pretrained:NAME (qweb pretrained) or a checkpoint path")
     p.add_argument("--avoid-loops", action="store_true",
                    help="a checkpoint acts without repeating an action in a page state it has been in this episode "
                    "(on anyway when it was trained with --avoid-loops)")

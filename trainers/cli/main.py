@@ -18,8 +18,10 @@ from trainers.cli import (
     config,
     demo,
     eval_inet,
+    export,
     fill,
     presets,
+    pretrained,
     record,
     show,
     tasks,
@@ -31,7 +33,8 @@ from trainers.cli.common import OneLineParser
 
 COMMANDS: dict[str, ModuleType] = {
     "tasks": tasks, "presets": presets, "config": config, "train": train, "eval": eval_cmd, "record": record,
-    "fill": fill, "show": show, "demo": demo, "bench": bench, "train-inet": train_inet, "eval-inet": eval_inet,
+    "fill": fill, "show": show,
+    "pretrained": pretrained, "export": export, "demo": demo, "bench": bench, "train-inet": train_inet, "eval-inet": eval_inet,
 }
 """Each ``qweb`` command and the module that implements it."""
 

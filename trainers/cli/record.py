@@ -17,7 +17,7 @@ HELP = 'record episodes'
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``qweb record``."""
     add_task_arguments(parser)
-    parser.add_argument("--policy", required=True, help="oracle, random, or a checkpoint path")
+    parser.add_argument("--policy", required=True, help="oracle, random, pretrained:NAME or a checkpoint path")
     parser.add_argument("--avoid-loops", action="store_true",
                         help="a checkpoint acts without repeating an action in a page state it has been in this episode")
     parser.add_argument("--episodes", type=int_in(ge=1, le=1000), default=3, help="episodes to record (default: 3)")

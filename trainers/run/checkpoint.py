@@ -303,8 +303,9 @@ def load_policy(path: str | os.PathLike) -> LoadedPolicy:
         raise CheckpointError(f"{path}: vocabulary of {len(vocab)} words exceeds vocab_size {vocab_size}")
     vocab.freeze()
     model = QWeb(config)
+    weights = {k: v.float() if v.dtype == torch.float16 else v for k, v in ckpt.model.items()}  # exported in half
     try:
-        model.load_state_dict(ckpt.model)
+        model.load_state_dict(weights)
     except RuntimeError as exc:
         first = str(exc).strip().splitlines()
         detail = first[1].strip() if len(first) > 1 else first[0]
