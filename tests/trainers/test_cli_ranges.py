@@ -20,6 +20,7 @@ RECORD = ("record", "--task", "click-test", "--policy", "oracle")
 SHOW = ("show", "--task", "click-test", "--screenshot", "{out}/shot.png")
 BENCH = ("bench", "--task", "click-test", "--seconds", "1")
 EVAL_INET = ("eval-inet", "--task", "click-test", "--policy", "/no/such/inet.pt")
+FILL = ("fill", "--form", "examples/forms/contact.html", "--field", "name=Ada", "--policy", "oracle")
 
 DQN_BAD = (  # DQNConfig's options, on train and train-inet alike
     ("--learning-rate", "0"), ("--final-learning-rate", "-1"), ("--lr-decay-start", "-1"), ("--lr-decay-steps", "-1"),
@@ -30,6 +31,7 @@ DQN_BAD = (  # DQNConfig's options, on train and train-inet alike
     ("--exploration-steps", "-1"),
     ("--temperature", "0"), ("--eval-interval", "-1"), ("--eval-episodes", "0"), ("--checkpoint-interval", "-1"),
     ("--log-interval", "0"), ("--seed", "-1"), ("--seed", "1000"), ("--torch-threads", "0"), ("--num-envs", "0"),
+    ("--stop-success", "1.5"), ("--stop-evals", "0"),
 )
 BAD = [  # (command, option, a value out of its range)
     *((TRAIN, flag, value) for flag, value in (*DQN_BAD,
@@ -51,6 +53,7 @@ BAD = [  # (command, option, a value out of its range)
     (("demo", "--out", "{out}"), "--seed", "-1"),
     (BENCH, "--seconds", "-1"), (BENCH, "--seconds", "inf"), (BENCH, "--seed", "-1"), (BENCH, "--num-envs", "0"),
     (EVAL_INET, "--episodes", "0"), (EVAL_INET, "--seed", "-1"), (EVAL_INET, "--element-cap", "0"),
+    (FILL, "--max-steps", "0"), (FILL, "--seed", "-1"), (FILL, "--element-cap", "0"),
 ]
 
 
@@ -73,7 +76,7 @@ def test_a_value_out_of_range_is_refused_in_one_line_before_anything_starts(tmp_
         argv = [*argv[:-2], "--set", sets[0]]
         flag = sets[0].split("=")[0].split(".")[1].replace("_", "-")
         flag = f"--{flag}"
-    if command[0] in ("train", "train-inet", "record"):
+    if command[0] in ("train", "train-inet", "record", "fill"):
         argv += ["--out", str(out)]
     try:
         code = main(argv)
