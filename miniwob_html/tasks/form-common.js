@@ -159,7 +159,7 @@
   function clearFields() {
     for (const e of ep.entries) {
       if (F.widgets && F.widgets[e.spec.kind] && F.widgets[e.spec.kind].clear) F.widgets[e.spec.kind].clear(e);
-      else e.control.value = e.spec.kind === 'select' ? '' : '';
+      else e.control.value = '';
     }
   }
   // Submitting another form would load another page: the main form's entries are lost.
@@ -217,6 +217,24 @@
     }
   }
 
+  /** Drop distractors (second form, links, site search, checkboxes) until the page fits its 320x420 box. */
+  function trim(area, form) {
+    const wrap = document.getElementById('wrap').getBoundingClientRect();
+    const sticksOut = function () {
+      for (const e of area.querySelectorAll('*')) {
+        const r = e.getBoundingClientRect();
+        if (r.height > 0 && (r.bottom > wrap.bottom - 1 || r.right > wrap.right - 1)) return true;
+      }
+      return false;
+    };
+    const spare = [area.querySelector('.fg-aside'), form.querySelector('.fg-links'), area.querySelector('.fg-search')]
+      .concat(Array.from(form.querySelectorAll('.fg-check')));
+    for (const e of spare) {
+      if (!sticksOut()) return;
+      if (e) e.remove();
+    }
+  }
+
   // ----------------------------------------------------------------- page --
   function entriesOf(rng, family, block) {
     const values = {};
@@ -254,14 +272,14 @@
       block: block, family: family,
       layout: rng.choice(LAYOUTS),
       naming: { id: rng.choice(NAMING), name: rng.choice(NAMING), cls: rng.choice(NAMING) },
-      prefix: rng() < 0.3 ? rng.choice(['login-', 'form-', 'main-', 'f1-', 'signup-', 'site-']) : '',
+      prefix: rng() < 0.3 ? rng.choice(['pg-', 'frm-', 'main-', 'f1-', 'site-', 'acct-']) : '',
       legends: [rng.choice(family.legends || ['Details']), rng.choice(['More', 'Other details', 'Optional', 'Next'])],
     };
     const pageMode = rng.choice(LABEL_MODES);
     ep = { entries: order(rng, drawn.entries), over: false, page: page };
     const shown = ep.entries.slice();
     // Boxes the instruction does not name (Phone, Company, ...) stay empty: distractors.
-    for (const f of rng.sample(family.optional || [], rng.int(0, 3))) {
+    for (const f of rng.sample(family.optional || [], rng.int(0, (family.maxOptional || 2) + 1))) {
       if (rng() < 0.5) continue;
       shown.splice(rng.int(0, shown.length + 1), 0, { spec: f, key: null, slot: null, label: rng.choice(f.labels), ids: f.ids });
     }
@@ -292,6 +310,7 @@
     if (aside && rng() < 0.35) area.appendChild(aside);
     area.appendChild(form);
     if (aside && !aside.parentNode) area.appendChild(aside);
+    trim(area, form);
     return { fields: family.fields.map(function (f) { return [f.key, drawn.values[f.key]]; }),
       utterance: family.utterance(drawn.values, rng) };
   }

@@ -22,6 +22,7 @@
         confirm: { p: 0.5, labels: ['Confirm password', 'Repeat password', 'Re-enter password', 'Password again'],
           ids: ['confirm', 'password2', 'confirm-password', 'repeat-pass'] } },
     ],
+    maxOptional: 1,
     optional: [
       { kind: 'input', types: ['tel', 'text'], labels: ['Phone (optional)', 'Mobile number'], ids: ['phone', 'mobile'] },
       { kind: 'input', types: ['text'], labels: ['Referral code', 'Company (optional)'], ids: ['referral', 'company'] },

@@ -34,6 +34,17 @@
     for (const p of popups()) if (!p.panel.hidden && !p.holder.contains(ev.target)) hide(p.panel);
   });
 
+  /** Keep an open pop-up inside the page: shift it left, or open it upwards, when it would stick out. */
+  function fit(panel) {
+    panel.style.left = '0px';
+    panel.style.top = '';
+    panel.style.bottom = '';
+    const wrap = document.getElementById('wrap').getBoundingClientRect();
+    const r = panel.getBoundingClientRect();
+    if (r.right > wrap.right - 2) panel.style.left = Math.round(wrap.right - 2 - r.right) + 'px';
+    if (r.bottom > wrap.bottom - 2 && r.top - r.height - 20 > wrap.top) { panel.style.top = 'auto'; panel.style.bottom = '19px'; }
+  }
+
   function pageChoice(page, key, rng, xs) {
     if (page[key] === undefined) page[key] = rng.choice(xs);
     return page[key];
@@ -80,6 +91,7 @@
           menu.appendChild(li);
         }
         menu.hidden = menu.children.length === 0;
+        if (!menu.hidden) fit(menu);
       });
       (page.popups = page.popups || []).push({ panel: menu, holder: holder });
       entry.menu = menu;
@@ -132,7 +144,7 @@
     next.addEventListener('click', function () { if (state.month < MONTHS.length - 1) { state.month++; draw(); } });
     input.addEventListener('click', function () {
       closeAll(cal);
-      if (cal.hidden) { state.month = 0; draw(); cal.hidden = false; }
+      if (cal.hidden) { state.month = 0; draw(); cal.hidden = false; fit(cal); }
     });
     return state;
   }
