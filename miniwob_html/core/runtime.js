@@ -181,7 +181,7 @@
         removeAttr(area, 'style');
       }
       if (document.activeElement && document.activeElement.blur) document.activeElement.blur();
-      const instr = task.setup(rng, area, options) || {};
+      const instr = task.setup(rng, area, options, ep.seed) || {};   // the seed: which block a page is in
       ep.fields = map(instr.fields || [], function (kv) { return [toStr(kv[0]), toStr(kv[1])]; });
       ep.utterance = toStr(instr.utterance || '');
       ep.goal = map(task.goal ? task.goal() : [], function (g) { return assign({}, g); });

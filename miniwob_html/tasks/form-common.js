@@ -318,7 +318,7 @@
   /** Register a family's task (see the header for what a family declares). */
   F.defineFamily = function (family) {
     QWEB.defineTask({
-      setup: function (rng, area) { return setup(family, rng, area); },
+      setup: function (rng, area, options, seed) { F.begin(seed); return setup(family, rng, area); },
       goal: function () {
         return ep.entries.map(function (e) {
           return { selector: '[data-fg="' + e.slot + '"]', check: 'value', equals: e.accept.slice(), field: e.key, name: e.slot };

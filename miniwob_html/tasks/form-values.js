@@ -1,7 +1,7 @@
 // Form families, part 1: the page seed's block and the held-out rule for instruction values.
 //
-// The env passes every episode's page seed to QWEB.reset; this script wraps that call to keep
-// the seed (the runtime hands setup() only the random stream made from it). The seed's block
+// The runtime hands every task's setup() the episode's page seed after its random stream;
+// form-common.js gives it to QWEB_FORMS.begin before a page is made. The seed's block
 // follows trainers/run/seeding.py: training [0, 1e9), validation [1e9, 2e9), test [2e9, 2^31-1).
 //
 // Held-out rule: every string is put in one of ten buckets by the FNV-1a 32-bit hash of its
@@ -21,11 +21,6 @@
   const MAX_TRIES = 1000;
   let pageSeed = 0;
 
-  const original = window.QWEB.reset;
-  window.QWEB.reset = function (seed, options) {
-    pageSeed = seed >>> 0;
-    return original.call(window.QWEB, seed, options);
-  };
 
   function blockOf(seed) {
     if (seed < VALIDATION_BASE) return 'training';
@@ -118,6 +113,7 @@
   };
 
   window.QWEB_FORMS = {
+    begin: function (seed) { pageSeed = seed >>> 0; },   // each episode's setup, with the seed the runtime hands it
     seed: function () { return pageSeed; },
     block: function () { return blockOf(pageSeed); },
     blockOf: blockOf, bucket: bucket, inBlock: inBlock, pool: pool, keep: keep, make: make,
