@@ -42,7 +42,8 @@ DECISION = """\
   features), and the next batch's weight-free inputs (token lists, reversal index, shallow features)
   computed once for the target and the online net (`QWeb.prepare`). Updates are still the largest
   share (64% and 48%): what is left is the three forward passes and the backward through two 56-step
-  LSTMs, which the maths needs. `collate` (4 ms of the 38) was left alone here; a later change packed the batch's elements and halved it (results/update_cost.md).
+  LSTMs, which the maths needs. `collate` (4 ms of the 38) was left alone here; a later change packed
+  the batch's elements and halved it (results/update_cost.md).
 - **Defaults kept: `train_freq` 1, `batch_size` 32, `embedding_dim` 32 / `hidden_dim` 64.** On
   enter-password (4000 steps, seeds 0 and 1) `--train-freq 2` ended at 100% on both seeds (`train_freq` 1:
   99 and 95) in 62-64% of the wall-clock and reached 95% sooner in wall-clock on both; `train_freq` 4 was

@@ -24,6 +24,7 @@ PY=${PYTHON:-python3}
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
 # The CPU build first, so the torch range in pyproject installs nothing more.
 .venv/bin/python -c "import torch" 2>/dev/null || .venv/bin/python -m pip install -q torch==2.13.0
-# The miniwob extra brings the official MiniWoB++ pages (pure-Python wheels, ~50 MB).
-.venv/bin/python -m pip install -q -e ".[test,miniwob]"
+# The miniwob extra brings the official MiniWoB++ pages (pure-Python wheels, ~50 MB); the ray
+# extra the distributed trainer, so tests/trainers/test_ray.py runs everywhere.
+.venv/bin/python -m pip install -q -e ".[test,miniwob,ray]"
 echo "setup: done (.venv/bin/qweb)" >&2

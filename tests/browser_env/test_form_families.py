@@ -72,7 +72,8 @@ FEATURES_JS = """() => {
     labels: controls.map(c => (c.id && document.querySelector('label[for="' + c.id + '"]') || {}).textContent
       || c.getAttribute('placeholder') || c.getAttribute('aria-label') || c.parentElement.textContent.trim()),
     submit_tag: sub.tagName.toLowerCase(), submit_words: (sub.value || sub.textContent).trim(),
-    site_search: others.some(f => f.querySelector('input[type=search], input[placeholder^="Search"], input[aria-label^="Search"]')),
+    site_search: others.some(f => f.querySelector(
+      'input[type=search], input[placeholder^="Search"], input[aria-label^="Search"]')),
     second_form: others.some(f => f.querySelector('div')),  // a titled second form, not the bare site search
     extra_buttons: Array.from(main.querySelectorAll('button[type=button]')).filter(b => !b.closest('.fg-widget')).length,
     links: main.querySelectorAll('a[href]:not([role=button])').length,
@@ -188,7 +189,8 @@ def test_submitting_early_or_another_form_fails(family, envs):
         obs, _ = fill_with_oracle(env, seed)
         other = env.page.evaluate("() => { const m = document.querySelector('[data-fg=\"submit\"]').closest('form');"
                                   " const f = Array.from(document.querySelectorAll('#area form')).find(x => x !== m);"
-                                  " if (!f) return null; f.querySelector('[type=submit], a[role=button]').id = 'qweb-other-submit'; return true; }")
+                                  " if (!f) return null;"
+                                  " f.querySelector('[type=submit], a[role=button]').id = 'qweb-other-submit'; return true; }")
         if not other:
             continue
         _, r, term, _, info = env.step({"element": index_of(env, obs, "#qweb-other-submit"), "kind": 0, "field": 0})

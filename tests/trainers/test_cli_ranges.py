@@ -39,7 +39,7 @@ BAD = [  # (command, option, a value out of its range)
         ("--curriculum-decay-steps", "-1"), ("--curriculum-final-p", "2"), ("--curriculum-mix-share", "1.5"),
         ("--curriculum-mix-start", "-1"), ("--vocab-size", "10000000000000"), ("--embedding-dim", "0"),
         ("--hidden-dim", "3"), ("--min-word-count", "0"), ("--max-fields", "0"), ("--attr-tokens", "1000"),
-        ("--field-tokens", "0"), ("--shallow-context", "-1"),
+        ("--field-tokens", "0"), ("--shallow-context", "-1"), ("--num-actors", "0"), ("--envs-per-actor", "0"),
     )),
     *((INET, flag, value) for flag, value in (*DQN_BAD,
         ("--steps", "-5"), ("--pool", "0"), ("--eval-pool", "0"), ("--element-cap", "0"),
@@ -65,7 +65,7 @@ def test_a_value_out_of_range_is_refused_in_one_line_before_anything_starts(tmp_
     monkeypatch.setenv("QWEB_CHROMIUM", "/no/such/chromium")
     out = tmp_path / "out"
     argv = [a.format(out=out) for a in command] + [flag, value]
-    if (command[0] == "train" and flag not in ("--steps", "--seed")) or (
+    if (command[0] == "train" and flag not in ("--steps", "--seed", "--num-actors", "--envs-per-actor")) or (
             command[0] == "train-inet" and flag not in ("--steps", "--seed", "--pool", "--eval-pool", "--element-cap")):
         # qweb train and train-inet take hyper-parameters as config keys: the same value, as --set TABLE.KEY=VALUE
         rest, sets = sets_from_flags([flag, value])

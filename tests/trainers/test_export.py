@@ -10,9 +10,9 @@ import pytest
 import torch
 
 from agent import collate, encode_observation
+from tests.trainers.test_dqn_loop import DQN, trainer
 from trainers.run.checkpoint import load_checkpoint, load_policy
 from trainers.run.export import export_policy
-from tests.trainers.test_dqn_loop import DQN, trainer
 
 
 @pytest.fixture(scope="module")

@@ -6,12 +6,12 @@ import dataclasses
 
 import pytest
 
+from tests.trainers.test_dqn_loop import DQN, MODEL
 from trainers.dqn.trainer import Trainer
 from trainers.run.checkpoint import load_checkpoint
 from trainers.run.config import CurriculumConfig, DQNConfig, RewardConfig
 from trainers.run.metrics import read_metrics
 from trainers.run.stopping import StopRule
-from tests.trainers.test_dqn_loop import DQN, MODEL
 
 
 def test_the_streak_must_be_unbroken():
@@ -52,7 +52,7 @@ def test_a_run_stops_once_validation_holds_and_stays_stopped_on_resume(tmp_path)
     lines = read_metrics(tmp_path / "metrics.jsonl")
     evals = [line for line in lines if "eval/success_rate" in line]
     assert [e["eval/success_rate"] >= 0.9 for e in evals[-2:]] == [True, True]
-    assert all(e["eval/success_rate"] < 0.9 or f["eval/success_rate"] < 0.9 for e, f in zip(evals, evals[1:-1]))
+    assert all(e["eval/success_rate"] < 0.9 or f["eval/success_rate"] < 0.9 for e, f in zip(evals, evals[1:-1], strict=False))
     assert evals[-1]["global_step"] == result.global_step
     assert any(line.get("train/stopped_early") == result.global_step for line in lines)
     ckpt = load_checkpoint(tmp_path / "checkpoint.pt")

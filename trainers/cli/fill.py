@@ -34,7 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--form", required=True, help="the page to fill (HTML; its folder is served with it)")
     parser.add_argument("--field", dest="fields", type=field_pair, action="append", required=True, metavar="KEY=VALUE",
                         help="an instruction field, e.g. --field username=alice (repeat for each field)")
-    parser.add_argument("--policy", required=True, help="pretrained:NAME or a checkpoint path (or oracle/random, to try the page)")
+    parser.add_argument("--policy", required=True, help="pretrained:NAME or a checkpoint (or oracle/random, to try the page)")
     parser.add_argument("--submit", help="CSS selector of the submit control (default: the page's own form submission)")
     parser.add_argument("--max-steps", type=int_in(ge=1, le=1000), help="step limit (default: 3 per field + 2)")
     parser.add_argument("--avoid-loops", action="store_true",

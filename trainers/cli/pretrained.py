@@ -19,7 +19,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """List every shipped policy: name, task, preset and seed, test result, size."""
     rows = index()
-    for name, row in rows.items():
+    for row in rows.values():
         path = FOLDER / row["file"]
         row["bytes"] = path.stat().st_size if path.is_file() else None
     if args.json:

@@ -9,12 +9,14 @@ its summary.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import sys
 from pathlib import Path
 
-from trainers.cli.arg_types import env_steps, run_seed
+from trainers.cli.arg_types import env_steps, int_in, run_seed
+from trainers.distributed.config import RayConfig, ray_config_from
 from trainers.run.checkpoint import load_checkpoint
 from trainers.run.out_folder import OVERWRITE_HELP, claim_out_folder
 from trainers.run.spec import TrainSpec, fresh_spec, resumed_spec
@@ -59,6 +61,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="dqn (default), or meta: MetaQWeb on tasks made by RRND and a frozen --inet")
     add("--inet", default=None, metavar="CKPT", help="--trainer meta: the INET checkpoint (qweb train-inet)")
     add("--no-progress", action="store_true", help="hide the progress bar")
+    add("--ray", action="store_true", help="collect with Ray actors (trainers.distributed; pip install 'qweb[ray]')")
+    add("--ray-address", default=None, metavar="auto|HOST:PORT",
+        help="--ray: the cluster to join (default: start a local Ray instance)")
+    add("--num-actors", type=int_in(ge=1, le=256), default=2, metavar="N",
+        help="--ray: rollout actors, one browser each (default: 2)")
+    add("--envs-per-actor", type=int_in(ge=1, le=64), default=1, metavar="M",
+        help="--ray: pages per actor's browser (default: 1)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -72,10 +81,12 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError(f"--init-from: no checkpoint at {spec.init_from}")
         if spec.trainer == "meta" and (not spec.inet or not os.path.exists(spec.inet)):
             raise ValueError("--trainer meta needs --inet CKPT, an existing INET checkpoint (qweb train-inet)")
+    ray_config = ray_config_from(args, None if args.resume else spec)
     # The folder is checked, marked and locked for the whole run (trainers.run.out_folder).
     with claim_out_folder(args.out, "train", resume=args.resume, overwrite=args.overwrite) as out:
         spec = _spec(args, out)
-        return _train_in(spec, out, resume=args.resume, progress=not args.no_progress and sys.stderr.isatty())
+        return _train_in(spec, out, resume=args.resume, progress=not args.no_progress and sys.stderr.isatty(),
+                         ray_config=ray_config)
 
 
 def _init_checkpoint(spec: TrainSpec, out: Path, progress: bool) -> str | None:
@@ -100,7 +111,7 @@ def _init_checkpoint(spec: TrainSpec, out: Path, progress: bool) -> str | None:
     return str(stage_ckpt)
 
 
-def _train_in(spec: TrainSpec, out: Path, resume: bool, progress: bool) -> int:
+def _train_in(spec: TrainSpec, out: Path, resume: bool, progress: bool, ray_config: RayConfig | None = None) -> int:
     """Train ``spec`` in its claimed run folder; print and write the summary."""
     from trainers.dqn.trainer import Trainer
 
@@ -110,6 +121,10 @@ def _train_in(spec: TrainSpec, out: Path, resume: bool, progress: bool) -> int:
         from trainers.meta.trainer import MetaTrainer
 
         trainer_cls, extra = MetaTrainer, (spec.inet,)
+    if ray_config is not None:  # --ray: the env steps come from Ray actors (trainers.distributed)
+        from trainers.distributed.trainer import RayTrainer
+
+        trainer_cls, extra = functools.partial(RayTrainer, ray_config=ray_config), ()
     c = spec.configs
     trainer = trainer_cls(
         spec.task, *extra, c["model"], c["dqn"], c["reward"], c["curriculum"],

@@ -42,10 +42,16 @@ def qweb_td_loss(model: QWeb, target: QWeb, sample: Any, config: DQNConfig) -> t
 
     The target is double-DQN's when ``config.double_q`` (the online net picks, the target values),
     clipped to ``config.value_clip``, discounted by ``gamma ** n_steps`` (rewards are n-step sums)
-    and masked by ``1 - done``.
+    and masked by ``1 - done``. The batch is collated on the CPU and moved to the networks' device
+    (a learner on a GPU: ``trainers.distributed``); on the CPU the moves are no-ops.
     """
+    device = next(model.parameters()).device
     batch, next_batch = collate(sample.obs), collate(sample.next_obs)
-    q_taken = composite_q(_q_of(model, batch, None, sample.actions), sample.actions)  # (B,)
+    actions, rewards, dones = sample.actions, sample.rewards, sample.dones
+    if device.type != "cpu":
+        batch, next_batch = batch.to(device), next_batch.to(device)
+        actions, rewards, dones = actions.to(device), rewards.to(device), dones.to(device)
+    q_taken = composite_q(_q_of(model, batch, None, actions), actions)  # (B,)
     with torch.no_grad():
         # The weight-free part of the next batch's forward pass, computed once for both nets.
         next_inputs = target.prepare(next_batch)
@@ -59,7 +65,7 @@ def qweb_td_loss(model: QWeb, target: QWeb, sample: Any, config: DQNConfig) -> t
             next_value = next_value.clamp(-config.value_clip, config.value_clip)
         # Rewards are n-step sums; a non-final transition always spans exactly n_steps steps.
         discount = config.gamma ** config.n_steps
-        td_target = sample.rewards + discount * (1.0 - sample.dones) * next_value
+        td_target = rewards + discount * (1.0 - dones) * next_value
     return F.smooth_l1_loss(q_taken, td_target), q_taken
 
 
