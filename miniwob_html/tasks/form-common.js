@@ -315,10 +315,10 @@
       utterance: family.utterance(drawn.values, rng) };
   }
 
-  /** Register a family's task (see the header for what a family declares). */
-  F.defineFamily = function (family) {
-    QWEB.defineTask({
-      setup: function (rng, area, options, seed) { F.begin(seed); return setup(family, rng, area); },
+  /** The task of the families ``pick(rng)`` draws from, one per episode (one family: its own task). */
+  function familyTask(pick) {
+    return {
+      setup: function (rng, area, options, seed) { F.begin(seed); return setup(pick(rng), rng, area); },
       goal: function () {
         return ep.entries.map(function (e) {
           return { selector: '[data-fg="' + e.slot + '"]', check: 'value', equals: e.accept.slice(), field: e.key, name: e.slot };
@@ -330,7 +330,22 @@
         return w ? w.oracle(e) : { kind: 'type', element: e.control, field: e.key };
       },
       oracleFinish: function () { return { kind: 'click', element: ep.submit }; },
+    };
+  }
+
+  F.families = {};
+  /** Register a family and make it the page's task (see the header for what a family declares). */
+  F.defineFamily = function (family) {
+    F.families[family.formId] = family;
+    QWEB.defineTask(familyTask(function () { return family; }));
+  };
+  /** Make the page's task a mixture: each episode draws one of the named registered families. */
+  F.defineMixture = function (names) {
+    const chosen = names.map(function (n) {
+      if (!F.families[n]) throw new Error('form mixture: no family ' + JSON.stringify(n) + ' was loaded');
+      return F.families[n];
     });
+    QWEB.defineTask(familyTask(function (rng) { return rng.choice(chosen); }));
   };
   F.episode = function () { return ep; };
   F.el = el;

@@ -316,3 +316,28 @@ def test_the_element_cap_and_page_size_hold_with_pop_ups_open(envs):
         most = max(most, len(obs["elements"]))
         assert env.page.evaluate(INSIDE_JS) == 0, seed
     assert 60 <= most <= max_elements("flight") < 100
+
+
+@pytest.mark.browser
+def test_the_training_mixture_draws_five_families_and_never_the_held_out_one():
+    env = browser_env.make_env("form-mix")
+    try:
+        drawn = collections.Counter()
+        for seed in range(60):
+            obs, _ = env.reset(seed=train_seed(0, seed))
+            drawn[tuple(f["key"] for f in obs["fields"])] += 1
+        assert set(drawn) == {("username", "password"), ("name", "email", "username", "password"),
+                              ("name", "email", "message"), ("query", "category"), ("from", "to", "date")}
+        assert ("name", "street", "city", "zip") not in drawn  # form-checkout is the family left out
+        assert min(drawn.values()) >= 4  # uniform enough over 60 pages
+        wins = 0
+        for seed in range(10):  # the oracle of whichever family was drawn solves it
+            obs, info = env.reset(seed=validation_seed(seed))
+            done = False
+            while not done:
+                obs, _, terminated, truncated, info = env.step(env.unwrapped.oracle_action())
+                done = terminated or truncated
+            wins += info["success"]
+        assert wins == 10
+    finally:
+        env.close()
