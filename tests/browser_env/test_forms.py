@@ -291,3 +291,17 @@ def test_unreadable_or_invalid_spec(form_dir):
         load_form_spec(form_dir / "missing.json")
     with pytest.raises(FormSpecError, match="does not exist"):
         form_task(form_dir / "nope.html", form_dir / "contact.json")
+
+
+@pytest.mark.browser
+@pytest.mark.parametrize("name", sorted(p.stem for p in EXAMPLES.glob("*.json")))
+def test_every_example_form_is_solved_by_its_oracle_and_rarely_by_chance(name):
+    # The hand-written forms (written apart from the form-family generator) are what a shipped
+    # form filler is scored on: each spec must be solvable and not a coin toss.
+    env = WebEnv(form_task(EXAMPLES / f"{name}.html", EXAMPLES / f"{name}.json"))
+    try:
+        n = len(load_form_spec(EXAMPLES / f"{name}.json")["instructions"])
+        assert run_episodes(env, OraclePolicy(), n, 0)["success_rate"] == 1.0
+        assert run_episodes(env, RandomPolicy(), 20, 0)["success_rate"] <= 0.15
+    finally:
+        env.close()
