@@ -189,7 +189,9 @@
       c.startEpisodeReal();
       silenceEpisodeTimer(c);
       clock.advance(0); // zero-delay work scheduled by genProblem
-      ep.utterance = typeof c.getUtterance === 'function' ? c.getUtterance() : '';
+      // Some pages (the -nl email tasks) return {utterance, fields}: the sentence alone is what a user reads.
+      const said = typeof c.getUtterance === 'function' ? c.getUtterance() : '';
+      ep.utterance = said !== null && typeof said === 'object' ? String(said.utterance || '') : String(said || '');
       ep.started = true;
       return QWEB.describe();
     },

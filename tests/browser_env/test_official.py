@@ -163,3 +163,16 @@ def test_a_natural_language_task_reads_the_utterance_words_as_fields():
                       ("word 5", "from"), ("word 6", "Kellia")]
     assert spec.max_fields == 12 and spec.max_steps == get_task("miniwob:email-inbox").max_steps
     assert len(spec.fields_from_utterance(" ".join(["w"] * 20))) == 12
+
+
+@pytest.mark.browser
+def test_a_page_whose_utterance_is_an_object_gives_its_sentence_only(browser):
+    env = browser_env.make_env("miniwob:email-inbox-forward-nl")
+    try:
+        obs, _ = env.reset(seed=5)
+        assert isinstance(obs["utterance"], str) and obs["utterance"].endswith(".")  # not the page's {utterance, fields}
+        assert env.observation_space["utterance"].contains(obs["utterance"])
+        words = [f["value"] for f in obs["fields"]]
+        assert words and " ".join(words) in obs["utterance"].replace(".", "")
+    finally:
+        env.close()
