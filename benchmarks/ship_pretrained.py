@@ -24,7 +24,9 @@ from run import read_test_once  # benchmarks/run.py, beside this script
 from browser_env import env_id
 from trainers.evaluation.bench import machine
 from trainers.evaluation.experiment import evaluate_greedy
+from trainers.presets import load_preset
 from trainers.pretrained import FOLDER, INDEX
+from trainers.run.checkpoint import load_checkpoint
 from trainers.run.export import export_policy, sha256
 from trainers.run.seeding import test_seed, validation_seed
 
@@ -56,14 +58,20 @@ def main(argv: list[str] | None = None) -> int:
     kept.mkdir(exist_ok=True)
     test = read_test_once(kept, shipped, lambda: evaluate_greedy(env_id(task), shipped, args.episodes, test_seed(0),
                                                                 per_episode=True), args.episodes)
+    trained_by = (load_checkpoint(best).extra.get("run") or {}).get("preset_version")
+    now = load_preset(args.preset).version
     index = json.loads(INDEX.read_text()) if INDEX.exists() else {"policies": {}}
     index["policies"][args.name] = {
-        "file": shipped.name, "task": task, "preset": args.preset, "seed": args.seed, "precision": kind,
+        "file": shipped.name, "task": task, "preset": args.preset, "preset_version": trained_by, "seed": args.seed,
+        "precision": kind,
+        **({"note": f"trained by version {trained_by} of the preset; the file is now version {now}"}
+           if trained_by != now else {}),
         "words": infos[kind]["words"], "bytes": shipped.stat().st_size, "sha256": sha256(shipped),
         "validation": {k: round(v, 3) for k, v in val.items()}, "validation_episodes": args.validation,
         "test": f"{100 * test['success_rate']:.0f}% on {args.episodes} test-block episodes",
         "test_success": test["success_rate"], "machine": machine(),
-        "command": f"python benchmarks/ship_pretrained.py {args.name} --preset {args.preset} --seed {args.seed}",
+        "command": f"python benchmarks/ship_pretrained.py {args.name} --preset {args.preset} --seed {args.seed} "
+                   f"--runs {args.runs}",
     }
     INDEX.write_text(json.dumps(index, indent=1) + "\n")
     print(f"pretrained:{args.name}: {kind} precision ({val}), {shipped.stat().st_size / 1e6:.2f} MB, "
