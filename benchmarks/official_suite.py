@@ -29,7 +29,7 @@ import json
 import sys
 from pathlib import Path
 
-from run import read_test_once, summarise, train_seed_run  # benchmarks/run.py, beside this script
+from run import README, read_test_once, summarise, train_seed_run, update_readme  # benchmarks/run.py, beside this script
 
 from browser_env import env_id
 from trainers.evaluation.bench import machine
@@ -98,7 +98,7 @@ def _published(task: str, key: str, factor: float) -> float | None:
 
 def table(rows: list[dict]) -> list[str]:
     """Task | qweb | the published columns, and the mean over the tasks every column reports."""
-    head = ["task", "qweb: mean % (min-max)", "seeds", "preset", *(c[1] + " %" for c in COLUMNS)]
+    head = ["task", "qweb: mean % (min-max)", "seeds", "preset", *(c[1] + " %" for c in COLUMNS), "train s per seed"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     shared = []
     for row in sorted(rows, key=lambda r: r["task"]):
@@ -109,24 +109,47 @@ def table(rows: list[dict]) -> list[str]:
         cells = [row["task"], f"{100 * s['mean']:.1f} ({100 * s['min']:.0f}-{100 * s['max']:.0f})",
                  str(s["seeds"]) if s["seeds"] >= 3 else f"{s['seeds']} seed{'s' if s['seeds'] > 1 else ''} so far",
                  f"`{row['preset']}`" + (f" `{' '.join(row['sets'])}`" if row["sets"] else ""),
-                 *("" if p is None else f"{p:.0f}" for p in published)]
+                 *("" if p is None else f"{p:.0f}" for p in published), _train_seconds(row)]
         lines.append("| " + " | ".join(cells) + " |")
     if shared:
         means = [sum(col) / len(shared) for col in zip(*shared, strict=True)]
         lines.append(f"| mean over the {len(shared)} tasks every column reports | {means[0]:.1f} | | | "
-                     + " | ".join(f"{m:.1f}" for m in means[1:]) + " |")
+                     + " | ".join(f"{m:.1f}" for m in means[1:]) + " | |")
+    return lines
+
+
+def _train_seconds(row: dict) -> str:
+    """The mean wall-clock of training over the row's seeds (this machine, often beside other work)."""
+    seconds = [r["train_seconds"] for r in row.get("per_seed", []) if r.get("train_seconds") is not None]
+    return f"{sum(seconds) / len(seconds):.0f}" if seconds else ""
+
+
+BEGIN, END = "<!-- official_suite.py table: begin -->", "<!-- official_suite.py table: end -->"
+
+
+def short_table(rows: list[dict]) -> list[str]:
+    """The README's short table: task, qweb, seeds, the QWeb paper and CC-Net."""
+    lines = ["| official task | qweb: mean % (min-max) | seeds | QWeb paper % | CC-Net % |", "|---|---|---|---|---|"]
+    for row in sorted(rows, key=lambda r: r["task"]):
+        s = row["summary"]
+        paper, cc = (_published(row["task"], key, f) for key, _, f in (COLUMNS[0], COLUMNS[2]))
+        lines.append(f"| miniwob:{row['task']} | {100 * s['mean']:.1f} ({100 * s['min']:.0f}-{100 * s['max']:.0f}) | "
+                     f"{s['seeds']} | {'' if paper is None else f'{paper:.0f}'} | {'' if cc is None else f'{cc:.0f}'} |")
     return lines
 
 
 def write_table(out: Path) -> None:
-    """``OUT/README.md`` from every task's JSON."""
+    """``OUT/README.md`` from every task's JSON; the paper rows' short table into the README too."""
     rows = [json.loads(p.read_text()) for p in sorted(out.glob("*.json"))]
+    if out.name == "paper":
+        update_readme(README, short_table(rows), BEGIN, END)
     (out / "README.md").write_text("\n".join([
         f"# The official MiniWoB++ pages: test success ({machine()})", "",
         "Each row: `python benchmarks/official_suite.py TASK` (a paper preset) or `--general` (the one general "
         "preset). Success: raw reward +1 on 100 test-block episodes per training seed, each seed's best.pt chosen "
         "on the validation block. Published figures: benchmarks/official_anchors.json (CC-Net and human are mean "
-        "scores, here in percent).", "", *table(rows)]) + "\n")
+        "scores, here in percent). Train seconds: wall-clock of training on this machine, often beside other work.",
+        "", *table(rows)]) + "\n")
 
 
 def main(argv: list[str] | None = None) -> int:

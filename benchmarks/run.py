@@ -143,13 +143,13 @@ README = Path(__file__).resolve().parents[1] / "README.md"
 BEGIN, END = "<!-- benchmarks/run.py table: begin -->", "<!-- benchmarks/run.py table: end -->"
 
 
-def update_readme(path: Path, table: list[str]) -> None:
+def update_readme(path: Path, table: list[str], begin: str = BEGIN, end: str = END) -> None:
     """Put the table between the README's markers, so its figures are always this command's output."""
-    if not path.exists() or BEGIN not in (text := path.read_text()):
+    if not path.exists() or begin not in (text := path.read_text()):
         return
-    head, rest = text.split(BEGIN, 1)
-    tail = rest.split(END, 1)[1]
-    path.write_text(head + BEGIN + "\n" + "\n".join(table) + "\n" + END + tail)
+    head, rest = text.split(begin, 1)
+    tail = rest.split(end, 1)[1]
+    path.write_text(head + begin + "\n" + "\n".join(table) + "\n" + end + tail)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -77,14 +77,15 @@ def suite_py():
 
 def test_the_official_table_sets_each_task_beside_the_published_figures_and_means_the_shared_ones(suite_py):
     rows = [{"task": "click-button", "preset": "miniwob/click-button/qweb", "sets": [],
-             "summary": {"mean": 0.9, "min": 0.8, "max": 1.0, "seeds": 3}},
+             "summary": {"mean": 0.9, "min": 0.8, "max": 1.0, "seeds": 3},
+             "per_seed": [{"train_seconds": 30.0}, {"train_seconds": 40.0}, {"train_seconds": 50.0}]},
             {"task": "book-flight", "preset": "miniwob/qweb", "sets": ['run.task="miniwob:book-flight"'],
              "summary": {"mean": 0.5, "min": 0.5, "max": 0.5, "seeds": 1}}]
     lines = suite_py.table(rows)
     assert lines[2].startswith("| book-flight | 50.0 (50-50) | 1 seed so far |")
-    assert lines[2].endswith("|  |  | 87 | 87 |")  # CC-Net 0.87 and human 0.87; neither paper reports it
-    assert lines[3] == "| click-button | 90.0 (80-100) | 3 | `miniwob/click-button/qweb` | 100 | 100 | 100 | 98 |"
-    assert lines[4] == "| mean over the 1 tasks every column reports | 90.0 | | | 100.0 | 100.0 | 100.0 | 98.0 |"
+    assert lines[2].endswith("|  |  | 87 | 87 |  |")  # CC-Net 0.87 and human 0.87; neither paper reports it
+    assert lines[3] == "| click-button | 90.0 (80-100) | 3 | `miniwob/click-button/qweb` | 100 | 100 | 100 | 98 | 40 |"
+    assert lines[4] == "| mean over the 1 tasks every column reports | 90.0 | | | 100.0 | 100.0 | 100.0 | 98.0 | |"
     assert {suite_py.paper_preset(t) for t in suite_py.PAPER_TASKS} <= set(suite_py.list_presets())
 
 
@@ -118,3 +119,14 @@ def test_the_general_sweep_is_every_official_task_but_those_left_out_with_a_reas
     assert set(left_out.values()) <= set(suite_py.SWEEP["reasons"])  # every one of them has a stated reason
     assert set(suite_py.PAPER_TASKS) <= set(sweep)  # the paper's thirteen are clicks and typing
     assert {"drag-box", "draw-line", "copy-paste"} <= set(left_out)
+
+
+def test_the_readme_carries_the_official_short_table_between_its_own_markers(suite_py, tmp_path):
+    rows = [{"task": "click-dialog", "summary": {"mean": 1.0, "min": 1.0, "max": 1.0, "seeds": 3}}]
+    assert suite_py.short_table(rows)[2] == "| miniwob:click-dialog | 100.0 (100-100) | 3 | 100 | 100 |"
+    text = (ROOT / "README.md").read_text()
+    assert text.count(suite_py.BEGIN) == 1 and text.count(suite_py.END) == 1
+    readme = tmp_path / "README.md"
+    readme.write_text(f"a\n{suite_py.BEGIN}\nold\n{suite_py.END}\nb\n")
+    suite_py.update_readme(readme, ["| new |"], suite_py.BEGIN, suite_py.END)
+    assert readme.read_text() == f"a\n{suite_py.BEGIN}\n| new |\n{suite_py.END}\nb\n"
