@@ -117,7 +117,9 @@ def table_lines(rows: list[dict]) -> list[str]:
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for row in rows:
         s = row["summary"]
-        cells = [f"`{row['preset']}`", row["task"], f"{100 * s['mean']:.1f} ({100 * s['min']:.0f}-{100 * s['max']:.0f})",
+        now = load_preset(row["preset"]).version if "version" in row else None
+        older = f" (version {row['version']}; the file is now {now})" if now not in (None, row.get("version")) else ""
+        cells = [f"`{row['preset']}`{older}", row["task"], f"{100 * s['mean']:.1f} ({100 * s['min']:.0f}-{100 * s['max']:.0f})",
                  str(s["seeds"]) if s["seeds"] >= 3 else f"{s['seeds']} seed{'s' if s['seeds'] > 1 else ''} so far",
                  row.get("paper") or load_preset(row["preset"]).paper]
         if with_iqm:
