@@ -18,7 +18,6 @@ same table, rewritten between its markers.
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import sys
 from pathlib import Path
@@ -29,6 +28,7 @@ from browser_env import env_id
 from trainers.evaluation.bench import machine
 from trainers.evaluation.experiment import evaluate_greedy, read_run
 from trainers.presets import load_preset
+from trainers.run.integrity import file_sha256
 from trainers.run.seeding import test_seed
 
 IQM_MIN_SEEDS = 5
@@ -66,7 +66,7 @@ def read_test_once(run: Path, policy: Path, evaluate, episodes: int) -> dict:
     The file names the policy by its SHA-256, so a rerun of the row reads the kept episodes instead of
     evaluating the test block again, and a retrained policy is evaluated afresh.
     """
-    digest = hashlib.sha256(policy.read_bytes()).hexdigest()
+    digest = file_sha256(policy)
     kept = run / "test.json"
     if kept.exists():
         row = json.loads(kept.read_text())

@@ -27,7 +27,8 @@ from trainers.evaluation.experiment import evaluate_greedy
 from trainers.presets import load_preset
 from trainers.pretrained import FOLDER, INDEX
 from trainers.run.checkpoint import load_checkpoint
-from trainers.run.export import export_policy, sha256
+from trainers.run.export import export_policy
+from trainers.run.integrity import file_sha256
 from trainers.run.seeding import test_seed, validation_seed
 
 
@@ -66,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
         "precision": kind,
         **({"note": f"trained by version {trained_by} of the preset; the file is now version {now}"}
            if trained_by != now else {}),
-        "words": infos[kind]["words"], "bytes": shipped.stat().st_size, "sha256": sha256(shipped),
+        "words": infos[kind]["words"], "bytes": shipped.stat().st_size, "sha256": file_sha256(shipped),
         "validation": {k: round(v, 3) for k, v in val.items()}, "validation_episodes": args.validation,
         "test": f"{100 * test['success_rate']:.0f}% on {args.episodes} test-block episodes",
         "test_success": test["success_rate"], "machine": machine(),

@@ -10,7 +10,7 @@ import pytest
 
 from trainers.pretrained import FOLDER, index, resolve
 from trainers.run.checkpoint import load_policy
-from trainers.run.export import sha256
+from trainers.run.integrity import file_sha256
 
 SHIPPED = sorted(index())
 
@@ -18,7 +18,7 @@ SHIPPED = sorted(index())
 def test_the_index_lists_files_that_are_there_intact_and_small():
     for name, row in index().items():
         path = resolve(f"pretrained:{name}")
-        assert path == FOLDER / row["file"] and sha256(path) == row["sha256"], name
+        assert path == FOLDER / row["file"] and file_sha256(path) == row["sha256"], name
         assert path.stat().st_size == row["bytes"] < 8_000_000, name  # a few MB each
         assert row["precision"] in ("half", "full") and row["preset"] and row["command"].startswith("python benchmarks/")
         loaded = load_policy(path)

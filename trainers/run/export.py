@@ -12,12 +12,12 @@ the result holds (``qweb export`` prints both file sizes; shipped files state th
 
 from __future__ import annotations
 
-import hashlib
 import os
 from pathlib import Path
 from typing import Any
 
 from trainers.run.checkpoint import Checkpoint, CheckpointError, load_checkpoint, save_checkpoint
+from trainers.run.integrity import file_sha256
 
 EMBEDDING_KEY = "embedding.weight"
 """The word-embedding table's entry in QWeb's state dict."""
@@ -43,18 +43,9 @@ def export_policy(src: str | os.PathLike, dst: str | os.PathLike, half: bool = T
     run = dict(ckpt.extra.get("run") or {})
     out = Checkpoint(task=ckpt.task, model=model, target={}, optimizer={}, vocab=vocab, configs=configs,
                      counters=dict(ckpt.counters),
-                     extra={"exported": {"from_sha256": sha256(src), "half": bool(half), "words": len(words)},
+                     extra={"exported": {"from_sha256": file_sha256(src), "half": bool(half), "words": len(words)},
                             "run": run, **({"best_score": ckpt.extra["best_score"]} if "best_score" in ckpt.extra else {})})
     save_checkpoint(dst, out)
     return {"task": ckpt.task, "words": len(words), "half": bool(half), "bytes": Path(dst).stat().st_size,
             "source_bytes": Path(src).stat().st_size, "preset": run.get("preset"), "seed": configs.get("dqn", {}).get("seed")}
-
-
-def sha256(path: str | os.PathLike) -> str:
-    """The SHA-256 of a file's bytes."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 

@@ -26,6 +26,15 @@ class IntegrityError(ValueError):
     """A file whose bytes are not the ones written."""
 
 
+def file_sha256(path: str | os.PathLike) -> str:
+    """SHA-256 (hex) of a file's bytes, read in blocks."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
 def payload_digest(payload: Any) -> str:
     """SHA-256 (hex) of a tree of dicts, lists, tensors and plain values.
 
