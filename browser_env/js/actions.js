@@ -34,6 +34,40 @@
     return tag === 'TEXTAREA' || tag === 'SELECT';
   }
 
+  // Boxes whose value the browser keeps in its own format: a partial value never sticks, so
+  // typing them one character at a time into `value` leaves them empty.
+  const DATE_LIKE = lookup(['date', 'month', 'week', 'time', 'datetime-local']);
+
+  // The digit runs of a text, in a null-prototype record (a page may put setters on Array.prototype).
+  function digitGroups(text) {
+    const groups = { __proto__: null, length: 0 };
+    let run = '';
+    for (let i = 0; i <= text.length; i++) {
+      const code = i < text.length ? strCharCode(text, i) : -1;
+      if (code >= 48 && code <= 57) { run += text[i]; continue; }
+      if (run !== '') { groups[groups.length++] = run; run = ''; }
+    }
+    return groups;
+  }
+
+  function pad(digits, width) {
+    while (digits.length < width) digits = '0' + digits;
+    return digits;
+  }
+
+  /** A date box's value (yyyy-mm-dd) from what a keyboard user types into its segments. */
+  function dateValue(text) {
+    // What Chromium's en-US date box does with keys: month, day and year segments, in that
+    // order (03/15/2016 or 03152016), or the value's own order (2016-03-15).
+    const g = digitGroups(text);
+    if (g.length === 1 && g[0].length === 8) {
+      g[2] = strSlice(g[0], 4); g[1] = strSlice(g[0], 2, 4); g[0] = strSlice(g[0], 0, 2); g.length = 3;
+    }
+    if (g.length !== 3) return '';
+    if (g[0].length === 4) return g[0] + '-' + pad(g[1], 2) + '-' + pad(g[2], 2);
+    return pad(g[2], 4) + '-' + pad(g[0], 2) + '-' + pad(g[1], 2);
+  }
+
   function typeInto(el, text) {
     focus(el);
     const tag = el.tagName;
@@ -55,6 +89,18 @@
     if (el.isContentEditable) el.textContent = ''; else el.value = '';
     fire(el, 'input', InputEventCtor, { inputType: 'deleteContentBackward' });
     const chars = toStr(text);
+    const dateType = tag === 'INPUT' ? strLower(getAttr(el, 'type') || '') : '';
+    if (DATE_LIKE[dateType] === true) {
+      // The keys go to the page; the box takes the whole value at the end, as its segments do.
+      for (let i = 0; i < chars.length; i++) {
+        fire(el, 'keydown', KeyboardEventCtor, { key: chars[i] });
+        fire(el, 'keyup', KeyboardEventCtor, { key: chars[i] });
+      }
+      el.value = dateType === 'date' ? dateValue(chars) : chars;
+      fire(el, 'input', InputEventCtor, { data: chars, inputType: 'insertText' });
+      fire(el, 'change', EventCtor);
+      return true;
+    }
     for (let i = 0; i < chars.length; i++) {
       // One character is one code point: keep surrogate pairs together.
       const code = strCharCode(chars, i);

@@ -305,3 +305,31 @@ def test_every_example_form_is_solved_by_its_oracle_and_rarely_by_chance(name):
         assert run_episodes(env, RandomPolicy(), 20, 0)["success_rate"] <= 0.15
     finally:
         env.close()
+
+
+@pytest.mark.browser
+def test_a_date_box_takes_a_date_as_a_keyboard_user_types_it(tmp_path):
+    # A date box keeps yyyy-mm-dd and rejects partial values: the type action fills it whole.
+    typed = {"us": "03/15/2016", "iso": "2016-3-5", "digits": "03152016", "words": "next tuesday", "time": "14:30"}
+    boxes = "".join(f'<input type="{"time" if k == "time" else "date"}" id="{k}">' for k in typed)
+    page = f'<html><body><form>{boxes}<button id="go" type="button">Go</button></form></body></html>'
+    (tmp_path / "dates.html").write_text(page)
+    (tmp_path / "dates.json").write_text(json.dumps({
+        "name": "dates", "submit": "#go", "max_steps": 8,
+        "instructions": [{"fields": [[k, v] for k, v in typed.items()], "utterance": "Fill in the dates."}],
+        "goal": [{"selector": "#us", "check": "value", "equals": "2016-03-15"}]}))
+    env = WebEnv(form_task(tmp_path / "dates.html", tmp_path / "dates.json"))
+    try:
+        obs, _ = env.reset(seed=0)
+        keys = [f["key"] for f in obs["fields"]]
+        for key in typed:
+            box = next(i for i, e in enumerate(obs["elements"]) if e["id"] == key)
+            obs, _, terminated, _, info = env.step({"element": box, "kind": 1, "field": keys.index(key)})
+            assert not terminated and not info.get("invalid"), key
+        values = {e["id"]: e["value"] for e in obs["elements"] if e["id"] in typed}
+        assert values == {"us": "2016-03-15", "iso": "2016-03-05", "digits": "2016-03-15", "words": "", "time": "14:30"}
+        _, reward, terminated, _, _ = env.step({"element": next(i for i, e in enumerate(obs["elements"]) if e["id"] == "go"),
+                                                "kind": 0, "field": 0})
+        assert (reward, terminated) == (1.0, True)
+    finally:
+        env.close()

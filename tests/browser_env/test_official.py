@@ -176,3 +176,22 @@ def test_a_page_whose_utterance_is_an_object_gives_its_sentence_only(browser):
         assert words and " ".join(words) in obs["utterance"].replace(".", "")
     finally:
         env.close()
+
+
+@pytest.mark.browser
+def test_typing_a_date_into_a_date_box_fills_it_as_its_segments_do(browser):
+    # enter-date's box is an <input type="date">: its value is yyyy-mm-dd and a partial value never
+    # sticks, so typing one character at a time into `value` left it empty and every episode failed.
+    env = browser_env.make_env("miniwob:enter-date")
+    try:
+        obs, _ = env.reset(seed=4)
+        fields = [f["key"] for f in obs["fields"]]
+        date = dict((f["key"], f["value"]) for f in obs["fields"])["target"]
+        month, day, year = date.split("/")
+        box = _element(obs, "input")
+        obs, reward, terminated, _, _ = env.step({"element": box, "kind": 1, "field": fields.index("target")})
+        assert obs["elements"][box]["value"] == f"{year}-{month}-{day}" and not terminated
+        obs, reward, terminated, _, info = env.step({"element": _element(obs, "button", "Submit"), "kind": 0, "field": 0})
+        assert (reward, terminated, info["success"]) == (1.0, True, True)
+    finally:
+        env.close()
