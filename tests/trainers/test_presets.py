@@ -37,6 +37,19 @@ def test_extends_merges_key_by_key_and_the_file_keeps_its_own_description():
     assert "book-flight-form" in p.description
 
 
+def test_extends_a_list_merges_left_to_right_then_the_file(tmp_path, monkeypatch):
+    monkeypatch.setattr(presets, "PRESET_ROOT", tmp_path)
+    (tmp_path / "_a.toml").write_text("[dqn]\nn_steps = 3\nbatch_size = 16\n")
+    (tmp_path / "_b.toml").write_text("[dqn]\nbatch_size = 64\ntrain_freq = 4\n")
+    (tmp_path / "x.toml").write_text('extends = ["_a", "_b"]\n[run]\ntask = "click-button"\nsteps = 10\n'
+                                     "[dqn]\nexploration_steps = 5\ntrain_freq = 2\n")
+    dqn = build_configs(load_preset("x"))["dqn"]
+    assert (dqn.n_steps, dqn.batch_size, dqn.train_freq) == (3, 64, 2)
+    (tmp_path / "y.toml").write_text('extends = ["_a", 7]\n')
+    with pytest.raises(PresetError, match="extends must be a preset name or a list of them"):
+        load_preset("y")
+
+
 def test_set_overrides_one_key_with_toml_values():
     p = load_preset("login-user/ar", ["dqn.batch_size=64", "model.shallow=true", "dqn.learning_rate=5e-4", "run.steps=100"])
     cfg = build_configs(p)

@@ -5,7 +5,8 @@ A preset lives at ``trainers/presets/<name>.toml`` (``book-flight-form/se-ar`` i
 ``hyperparams/dqn.yml``. Its tables are the run's configs by the names a checkpoint stores
 them under, plus ``[run]``::
 
-    extends = "base"                 # another preset, resolved first (tables merge key by key)
+    extends = "base"                 # another preset, resolved first (tables merge key by key);
+                                     # or a list of them, merged left to right
     version = 1                      # bump when a change alters what the preset trains
     description = "QWeb+SE+AR on book-flight-form"
     reproduces = "results/bookflight.md, 99.5% (1 seed)"
@@ -147,9 +148,13 @@ def _raw(name: str, depth: int = 0) -> dict[str, Any]:
     parent = data.get("extends")
     if parent is None:
         return data
-    if not isinstance(parent, str):
-        raise PresetError(f"preset {name}: extends must be a preset name")
-    merged = _merge(_raw(parent, depth + 1), data)
+    parents = [parent] if isinstance(parent, str) else parent
+    if not isinstance(parents, list) or not parents or not all(isinstance(p, str) for p in parents):
+        raise PresetError(f"preset {name}: extends must be a preset name or a list of them")
+    base: dict[str, Any] = {}
+    for each in parents:  # left to right: a later parent's keys win, the file's own over all
+        base = _merge(base, _raw(each, depth + 1))
+    merged = _merge(base, data)
     merged["extends"] = parent
     for key in ("version", "description", "reproduces", "paper"):  # these describe the file itself, never inherited
         if key not in data:
