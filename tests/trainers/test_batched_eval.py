@@ -59,3 +59,38 @@ def test_batched_evaluation_equals_one_page_at_a_time(task, pages, episodes, avo
         assert len({(r["success"], r["steps"], r["reward"]) for r in alone["per_episode"]}) > 1
     if task == "login-user":
         assert together["success_rate"] >= 0.8
+
+
+def _eval_json(capsys, *argv: str) -> dict:
+    import json
+
+    from trainers.cli.main import main
+
+    assert main(["eval", *argv, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.browser
+@pytest.mark.parametrize("where", [
+    ("--task", "login-user"),
+    ("--form", "examples/forms/member-login.html", "--spec", "examples/forms/member-login.json"),
+])
+def test_qweb_eval_on_several_pages_gives_the_one_page_episodes(capsys, where):
+    # The shipped login-user policy, on its task and on a hand-written form it was not trained on.
+    one = _eval_json(capsys, *where, "--policy", "pretrained:login-user", "--episodes", "7")
+    three = _eval_json(capsys, *where, "--policy", "pretrained:login-user", "--episodes", "7", "--num-envs", "3")
+    assert three == one and len({r["seed"] for r in three["per_episode"]}) == 7
+
+
+@pytest.mark.browser
+def test_qweb_eval_warm_started_on_several_pages_names_what_was_missing(capsys):
+    argv = ("--task", "login-user", "--policy", "pretrained:login-user", "--episodes", "5", "--warm-start-p", "0.5")
+    assert _eval_json(capsys, *argv, "--num-envs", "2") == _eval_json(capsys, *argv)
+
+
+def test_qweb_eval_on_several_pages_refuses_a_policy_that_acts_page_by_page(capsys):
+    from trainers.cli.main import main
+
+    assert main(["eval", "--task", "click-test", "--policy", "oracle", "--num-envs", "2"]) != 0
+    err = capsys.readouterr().err.strip()
+    assert "--num-envs 2 takes a checkpoint policy" in err and "\n" not in err

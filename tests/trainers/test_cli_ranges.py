@@ -47,6 +47,7 @@ BAD = [  # (command, option, a value out of its range)
         ("--key-tokens", "0"),
     )),
     (EVAL, "--episodes", "-1"), (EVAL, "--seed", "-5"), (EVAL, "--element-cap", "0"), (EVAL, "--warm-start-p", "5"),
+    (EVAL, "--num-envs", "0"), (EVAL, "--num-envs", "65"),
     (RECORD, "--episodes", "0"), (RECORD, "--seed", "-1"), (RECORD, "--element-cap", "0"),
     (SHOW, "--seed", "-1"), (SHOW, "--oracle-steps", "-1"),
     (("demo", "--out", "{out}"), "--steps", "0"), (("demo", "--out", "{out}"), "--episodes", "-1"),

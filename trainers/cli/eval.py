@@ -9,8 +9,9 @@ from collections.abc import Callable
 
 from tqdm import tqdm
 
-from trainers.cli.arg_types import element_cap, episode_seed, positive_int, probability
+from trainers.cli.arg_types import element_cap, episode_seed, num_envs, positive_int, probability
 from trainers.cli.common import add_task_arguments, make_env, make_policy
+from trainers.evaluation.policy import GreedyPolicy
 from trainers.evaluation.rollout import run_episodes
 from trainers.run.seeding import TEST_SEED_BASE
 
@@ -49,14 +50,36 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--warm-start-p", type=probability, default=0.0, metavar="P",
                    help="start each episode warm-started: the oracle pre-solves each goal item with probability P "
                    "(the warm-start curriculum); success is also given by the share held at reset")
+    p.add_argument("--num-envs", type=num_envs, default=1, metavar="N",
+                   help="a checkpoint's episodes run on N pages of one browser, one forward pass acting for all "
+                   "(the same episodes as on one page, up to float rounding; default: 1)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+def _evaluate(env, policy, args: argparse.Namespace, tick: Callable[[dict], None]) -> dict:  # noqa: ANN001
+    """``run_episodes`` on ``env``, or on ``--num-envs`` pages of the same task batched."""
+    warm = {"warm_start_p": args.warm_start_p} if args.warm_start_p else None
+    if args.num_envs == 1:
+        return run_episodes(env, policy, args.episodes, args.seed, on_episode=tick, reset_options=warm)
+    from browser_env.vector import WebVectorEnv
+    from trainers.dqn.collect import VectorEnvs
+    from trainers.evaluation.batched import run_episodes_batched
+
+    task = env.unwrapped.task
+    pages = VectorEnvs(WebVectorEnv(task, args.num_envs, element_cap=args.element_cap))
+    try:
+        return run_episodes_batched(pages, policy, args.episodes, args.seed, task.name, on_episode=tick,
+                                    reset_options=warm)
+    finally:
+        pages.close()
 
 
 def run(args: argparse.Namespace) -> int:
     """Evaluate a policy; with --json print one JSON object."""
     policy = make_policy(args.policy, avoid_loops=args.avoid_loops)
+    if args.num_envs > 1 and not isinstance(policy, GreedyPolicy):
+        raise ValueError(f"--num-envs {args.num_envs} takes a checkpoint policy; {args.policy} acts page by page "
+                         "(leave --num-envs at 1)")
     env = make_env(args.task, args.form, args.spec, element_cap=args.element_cap)
     try:
         if args.warm_start_p:
@@ -70,8 +93,7 @@ def run(args: argparse.Namespace) -> int:
                 bar.update(1)
                 bar.set_postfix(success=f"{seen['wins'] / seen['episodes']:.2f}")
 
-            warm = {"warm_start_p": args.warm_start_p} if args.warm_start_p else None
-            result = run_episodes(env, policy, args.episodes, args.seed, on_episode=tick, reset_options=warm)
+            result = _evaluate(env, policy, args, tick)
     finally:
         env.close()
     if args.policy not in ("oracle", "random"):

@@ -13,11 +13,12 @@ The pages are the per-env view of ``trainers.dqn.collect`` (``reset(which, seeds
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from agent import NoopMemory
 from trainers.evaluation.policy import GreedyPolicy
-from trainers.evaluation.rollout import episode_row, run_episodes, summary
+from trainers.evaluation.rollout import episode_row, missing_items, run_episodes, summary
 
 IDLE_ACTION = {"element": 0, "kind": 0, "field": 0}
 """What a page without an episode is given; its step results are ignored."""
@@ -31,12 +32,14 @@ class _Running:
         self.fields = {f["key"]: f["value"] for f in obs["fields"]}
         self.total, self.steps = 0.0, 0
         self.start = self.reached = float(info.get("potential", 0.0))
+        self.missing = missing_items(info)
         self.memory = memory
         if memory is not None:
             memory.reset()
 
 
-def run_episodes_batched(envs: Any, policy: GreedyPolicy, episodes: int, seed: int, task: str) -> dict:
+def run_episodes_batched(envs: Any, policy: GreedyPolicy, episodes: int, seed: int, task: str,
+                         on_episode: Callable[[dict], None] | None = None, reset_options: dict | None = None) -> dict:
     """Run ``episodes`` greedy episodes (episode i on seed ``seed + i``) over the pages of ``envs``.
 
     Args:
@@ -46,6 +49,8 @@ def run_episodes_batched(envs: Any, policy: GreedyPolicy, episodes: int, seed: i
         episodes: how many.
         seed: the first episode's seed.
         task: the task's name, for the result.
+        on_episode: called with each episode's row as it ends (in the order they end).
+        reset_options: ``reset`` options for every episode, as ``run_episodes`` takes them.
 
     Returns:
         ``run_episodes``' dict, its ``per_episode`` rows in seed order.
@@ -56,7 +61,8 @@ def run_episodes_batched(envs: Any, policy: GreedyPolicy, episodes: int, seed: i
     pages: list[_Running | None] = [None] * n
     rows: list[dict] = []
     # Every page is reset at first (a vector env's first reset must start them all).
-    for i, (obs, info) in enumerate(envs.reset(list(range(n)), [seed + i for i in range(n)], None)):
+    options = dict(reset_options) if reset_options else None
+    for i, (obs, info) in enumerate(envs.reset(list(range(n)), [seed + i for i in range(n)], options)):
         pages[i] = _Running(seed + i, obs, info, memories[i]) if i < episodes else None
     next_episode = min(n, episodes)
     while any(p is not None for p in pages):
@@ -73,12 +79,16 @@ def run_episodes_batched(envs: Any, policy: GreedyPolicy, episodes: int, seed: i
             p.obs, p.info = obs, info
             if terminated or truncated:
                 rows.append(episode_row(p.seed, p.fields, info, p.total, p.steps, truncated, p.start, p.reached))
+                if reset_options:
+                    rows[-1]["missing_start"] = p.missing
+                if on_episode is not None:
+                    on_episode(rows[-1])
                 pages[i] = None
                 ended.append(i)
         which = ended[: max(0, episodes - next_episode)]
         if which:
             seeds = [seed + next_episode + k for k in range(len(which))]
-            for i, s, (obs, info) in zip(which, seeds, envs.reset(which, seeds, None), strict=True):
+            for i, s, (obs, info) in zip(which, seeds, envs.reset(which, seeds, options), strict=True):
                 pages[i] = _Running(s, obs, info, memories[i])
             next_episode += len(which)
     rows.sort(key=lambda r: r["seed"])

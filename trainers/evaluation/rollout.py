@@ -60,7 +60,7 @@ class RandomPolicy:
         }
 
 
-def _missing_items(info: dict) -> list[str]:
+def missing_items(info: dict) -> list[str]:
     """The goal items that do not hold (by name, else field, else selector), from a step's info."""
     goal, held = info.get("goal") or [], info.get("satisfied") or []
     return [str(g.get("name") or g.get("field") or g.get("selector")) for g, ok in zip(goal, held, strict=False) if not ok]
@@ -129,7 +129,7 @@ def run_episodes(
         fields = {f["key"]: f["value"] for f in obs["fields"]}
         total, steps, done = 0.0, 0, False
         start = float(info.get("potential", 0.0))
-        missing = _missing_items(info)
+        missing = missing_items(info)
         truncated, reached = False, start
         while not done:
             obs, reward, terminated, truncated, info = env.step(policy.act(env, obs, info))
