@@ -61,6 +61,11 @@ def _own_text(el) -> str:  # noqa: ANN001
     return "".join(parts)
 
 
+def _options_text(el) -> str:  # noqa: ANN001
+    # js/extract.js's optionsText: a leaf <select>'s options, one space apart.
+    return " ".join(o.text_content() for o in el.iter("option"))
+
+
 def _children(el) -> list:  # noqa: ANN001
     return [c for c in el if isinstance(c.tag, str) and c.tag not in SKIP]
 
@@ -130,5 +135,6 @@ def extract_static(html: str, cap: int = 100, include_hidden: bool = False, text
     for n in out:
         n["leaf"] = n["ref"] not in parents
         el = nodes[n["ref"]]
-        n["text"] = _clean(el.text_content() if n["leaf"] else _own_text(el), text_length)
+        text = _own_text(el) if not n["leaf"] else _options_text(el) if el.tag == "select" else el.text_content()
+        n["text"] = _clean(text, text_length)
     return {"elements": out, "dropped": dropped, "hidden": hidden, "total": len(out) + dropped, "cap": cap}

@@ -24,6 +24,15 @@
     return s;
   }
 
+  // A closed <select> shows one option at a time and its list on a click: a user reads the
+  // options as separate entries, and textContent runs them together when a script built them.
+  function optionsText(el) {
+    let s = '';
+    const options = el.options;
+    for (let i = 0; i < options.length; i++) s += (i > 0 ? ' ' : '') + options[i].textContent;
+    return s;
+  }
+
   function rootElement() { return getById(document, 'area') || document.body; }
 
   // What a page shows at the top level of <body>, outside the task area: widget libraries move
@@ -158,7 +167,8 @@
       const row = rows[i];
       const leaf = hasChild[row[0]] !== true;
       row[LEAF_AT] = leaf ? 1 : 0;
-      row[TEXT_AT] = clean(leaf ? els[i].textContent : ownText(els[i]), textLen);
+      const el = els[i];
+      row[TEXT_AT] = clean(!leaf ? ownText(el) : el.tagName === 'SELECT' ? optionsText(el) : el.textContent, textLen);
     }
     return { rows: rows, acted: actedRows, dropped: dropped, hidden: hidden, total: rows.length + dropped, cap: cap };
   }

@@ -37,3 +37,20 @@ def test_plain_html_without_live_state():
     p = tree["elements"][1]
     assert p["text"] == "Hello world" and not p["leaf"]
     assert tree["elements"][3]["value"] == "v" and tree["elements"][4]["value"] == "2"
+
+
+def test_a_script_built_select_shows_its_options_as_separate_words():
+    # A page that builds <option>s in script leaves no space between them, and textContent ran
+    # "Uruguay" and "Burkina Faso" together into "UruguayBurkina Faso": no word of the instruction.
+    pytest.importorskip("miniwob")
+    env = browser_env.make_env("miniwob:choose-list").unwrapped
+    try:
+        obs, _ = env.reset(seed=3)
+        target = dict((f["key"], f["value"]) for f in obs["fields"])["target"]
+        static = extract_static(env.snapshot_html(), cap=100)
+        options = env.page.evaluate("() => [...document.querySelectorAll('#options option')].map(o => o.textContent)")
+    finally:
+        env.close()
+    select = next(e for e in obs["elements"] if e["tag"] == "select")
+    assert select["leaf"] and select["text"] == " ".join(options) and target in options and len(options) > 2
+    assert next(e for e in static["elements"] if e["tag"] == "select")["text"] == select["text"]
