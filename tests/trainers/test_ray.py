@@ -38,9 +38,16 @@ def ray_trainer(out, steps, seed=0, sets=(), **ray_options):
                       run_info=spec.run_info(), ray_config=RayConfig(**{"num_actors": 2, **ray_options}))
 
 
+# The recipe this test learns with, pinned here: the preset's own schedule moves with its versions
+# (version 3 runs at book-flight's pace: an update every 4 steps, its stop counted only from 6k).
+# Constant 1e-3, an update every step, 20-episode evaluations every 500 steps, stopping at two 100%s.
+PINNED_RECIPE = ("dqn.train_freq=1", "dqn.num_envs=1", "dqn.eval_interval=500", "dqn.eval_episodes=20",
+                 "dqn.stop_start=0", "dqn.final_learning_rate=0", "dqn.lr_decay_start=0", "dqn.lr_decay_steps=0")
+
+
 def test_two_actors_learn_click_button(local_ray, tmp_path, capsys):
-    # The preset stops once two validation evaluations in a row are at 100%; 6000 steps is the cap.
-    trainer = ray_trainer(tmp_path / "run", steps=6000)
+    # Stops once two validation evaluations in a row are at 100%; 6000 steps is the cap.
+    trainer = ray_trainer(tmp_path / "run", steps=6000, sets=PINNED_RECIPE)
     result = trainer.run()
     assert trainer.best_score is not None and trainer.best_score[0] >= 0.9, trainer.best_score
     # best.pt is an ordinary run checkpoint: `qweb eval` scores it on 50 test-block episodes.
