@@ -11,8 +11,9 @@
 //   - due timers run in time order (ties in creation order), may schedule more,
 //     and may be strings of code, as browsers allow;
 //   - reset() drops every timer: a page that rebuilds itself each episode;
-//   - rewind() runs out pending work and moves the timers left to time 0, in
-//     a new epoch: a page that keeps its state (and its timers) across episodes;
+//   - rewind() runs out pending work (animation frames 250 ms apart meanwhile)
+//     and moves the timers left to time 0, in a new epoch: a page that keeps
+//     its state (and its timers) across episodes;
 //   - makeDormant(id) keeps a timer scheduled (its id stays valid) but never fires it;
 //   - onError(fn): a throwing timer goes to fn and the other timers still run;
 //     without a handler the error propagates out of advance().
@@ -38,9 +39,15 @@
   // Work the last episode left pending (animations, delayed reveals, its
   // own intervals) runs out for at most this long before the next one starts.
   const SETTLE_MS = 3000;
+  // Animation frames come every FRAME_MS of virtual time; while rewind() runs out the last
+  // episode's work, which nobody sees, every SETTLE_FRAME_MS instead. Animations driven by the
+  // time they read (Raphael, jQuery, d3) end in the same state in a few frames: the official
+  // click-pie's 1.5 s opening animation cost some 400 ms of Chromium per reset drawn at 16 ms.
+  const FRAME_MS = 16;
+  const SETTLE_FRAME_MS = 250;
 
   // epoch: 0 for timers made while the page loads, then one per rewind (episode).
-  const clock = { now: 0, timers: [], nextId: 1, epoch: 0, rewound: false };
+  const clock = { now: 0, timers: [], nextId: 1, epoch: 0, rewound: false, frameMs: FRAME_MS };
   let installed = false;
   let errorHandler = null;
 
@@ -121,8 +128,13 @@
    * now on belong to the new epoch.
    */
   function rewind() {
-    if (!clock.rewound) drain(function (t) { return !t.every; }, LOAD_FLUSH_MS);
-    else drain(function (t) { return !t.every || t.epoch > 0; }, SETTLE_MS);
+    clock.frameMs = SETTLE_FRAME_MS;
+    try {
+      if (!clock.rewound) drain(function (t) { return !t.every; }, LOAD_FLUSH_MS);
+      else drain(function (t) { return !t.every || t.epoch > 0; }, SETTLE_MS);
+    } finally {
+      clock.frameMs = FRAME_MS;
+    }
     clock.rewound = true;
     for (let i = 0; i < clock.timers.length; i++) {
       const t = clock.timers[i];
@@ -134,7 +146,7 @@
 
   /** Time 0, no timers, ids from 1: the clock as the page found it. */
   function reset() {
-    clock.now = 0; clock.timers = []; clock.nextId = 1; clock.epoch = 0; clock.rewound = false;
+    clock.now = 0; clock.timers = []; clock.nextId = 1; clock.epoch = 0; clock.rewound = false; clock.frameMs = FRAME_MS;
   }
 
   function makeDormant(id) {
@@ -151,7 +163,7 @@
     window.setInterval = function (fn, delay, ...args) { return addTimer(fn, delay, true, args); };
     window.clearTimeout = clearTimer;
     window.clearInterval = clearTimer;
-    window.requestAnimationFrame = function (fn) { return addTimer(function () { fn(clock.now); }, 16, false, []); };
+    window.requestAnimationFrame = function (fn) { return addTimer(function () { fn(clock.now); }, clock.frameMs, false, []); };
     window.cancelAnimationFrame = clearTimer;
     return api;
   }

@@ -73,6 +73,20 @@ def test_every_kind_of_page_runs_the_same_clock(kind):
 
 
 @pytest.mark.browser
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_rewind_runs_out_an_animation_in_few_frames_and_the_next_episode_draws_every_16_ms(kind):
+    env = _env(kind)
+    try:
+        in_episode, settled, progress, after = _probe(env, "settleFrames")
+    finally:
+        env.close()
+    assert in_episode == [16, 32]
+    # From 32 ms to the end at 1000 ms: frames at 48 (scheduled before the rewind), then 250 ms apart.
+    assert progress == 1 and settled == 5
+    assert after == [16]
+
+
+@pytest.mark.browser
 def test_a_throwing_timer_fails_a_bundled_step_but_is_a_fault_on_an_official_page():
     arm = """() => {
         window.__ran = false;

@@ -49,4 +49,26 @@
     clearTimeout(asleep);
     return out;
   },
+
+  /** A 1 s animation driven by the time each frame reads: frames during a rewind and after it. */
+  settleFrames: function () {
+    const clock = window.__qwebClock;
+    const frames = [];
+    let progress = 0;
+    const start = clock.now();
+    function frame(t) {
+      frames.push(t);
+      progress = Math.min(1, (t - start) / 1000);
+      if (progress < 1) requestAnimationFrame(frame);
+    }
+    requestAnimationFrame(frame);
+    clock.advance(40); // two frames of the episode, 16 ms apart
+    const inEpisode = frames.length;
+    clock.rewind(); // the rest runs out, 250 ms apart
+    const settled = frames.length - inEpisode;
+    const after = [];
+    requestAnimationFrame(function (t) { after.push(t); });
+    clock.advance(20);
+    return [frames.slice(0, inEpisode), settled, progress, after];
+  },
 })
