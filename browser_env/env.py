@@ -99,7 +99,7 @@ class WebEnv(gym.Env):
         self.dense_reward = dense_reward
         self.gamma = gamma
         self.max_steps = int(max_steps or self.task.max_steps)
-        self._opts = {"cap": self.element_cap, "step_ms": step_ms}
+        self._opts = {"cap": self.element_cap, "step_ms": step_ms, "label_names": self.task.label_names}
         self.observation_space = observation_space(self.element_cap)
         self.action_space = action_space(self.element_cap, self.task.max_fields)
         self._task_page = TaskPage(self.task, call_timeout)

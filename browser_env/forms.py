@@ -85,6 +85,7 @@ def _task(page: Path, spec: dict, success: str) -> TaskSpec:
         instruction_space=len(spec["instructions"]),
         source="form",
         mount="/form",
+        label_names=True,
         init_scripts=(CLOCK_JS, RUNTIME_JS, data, FORM_TASK_JS),
         reload_on_reset=True,
     )

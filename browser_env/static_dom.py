@@ -82,12 +82,50 @@ _READERS = {
     "placeholder": lambda el: el.get("placeholder", ""),
     "aria_label": lambda el: _clean(el.get("aria-label") or el.get("title") or "", 200),
 }
+_LABEL_SKIP = {"input", "select", "textarea", "button", "script", "style"}
+
+
+def _label_text(el) -> str:  # noqa: ANN001 - js/extract.js's labelText: the controls inside left out
+    parts = [el.text or ""]
+    for c in el:
+        if isinstance(c.tag, str) and c.tag not in _LABEL_SKIP:
+            parts.append(f" {_label_text(c)} ")
+        parts.append(c.tail or "")
+    return "".join(parts)
+
+
+def _accessible_name(el) -> str:  # noqa: ANN001 - js/extract.js's accessibleName, from markup
+    mark = el.get("data-qweb-name")
+    if mark is not None:
+        return mark
+    doc = el.getroottree()
+    named = [doc.xpath(f'//*[@id="{i}"]') for i in (el.get("aria-labelledby") or "").split() if '"' not in i]
+    text = "".join(f" {_label_text(found[0])}" for found in named if found)
+    if text.strip():
+        return text
+    if el.get("aria-label"):
+        return el.get("aria-label")
+    if el.tag in ("input", "select", "textarea") and not (el.tag == "input" and (el.get("type") or "").lower() == "hidden"):
+        labels = [lab for lab in el.iterancestors("label") if lab.get("for") is None][:1]
+        if el.get("id"):
+            labels = doc.xpath(f'//label[@for="{el.get("id")}"]') + labels if '"' not in el.get("id") else labels
+        text = "".join(f" {_label_text(lab)}" for lab in labels)
+        if text.strip():
+            return text
+    return el.get("title") or ""
+
+
 if set(_READERS) != set(ELEMENT_ATTRIBUTES):
     raise RuntimeError(f"static_dom reads {sorted(_READERS)}, the observation has {sorted(ELEMENT_ATTRIBUTES)}")
 
 
-def extract_static(html: str, cap: int = 100, include_hidden: bool = False, text_length: int = 120) -> dict:
+def extract_static(html: str, cap: int = 100, include_hidden: bool = False, text_length: int = 120,
+                   label_names: bool = False) -> dict:
     """Build the element tree from HTML, as the live extractor does.
+
+    ``label_names``: read each control's accessible name into ``aria_label``, as the live
+    extractor does for a task whose ``TaskSpec.label_names`` is set; a snapshot of such a page
+    carries the live names, which are read whatever ``label_names`` says.
 
     Returns:
         ``{"elements": [...], "dropped": int, "hidden": int, "total": int, "cap": int}``
@@ -123,6 +161,8 @@ def extract_static(html: str, cap: int = 100, include_hidden: bool = False, text
         bbox = [float(v) for v in el.get("data-qweb-bbox", "0,0,0,0").split(",")]
         node = {"ref": ref_of(el), "parent": parent, "depth": depth}
         node.update((name, _READERS[name](el)) for name in ELEMENT_ATTRIBUTES)
+        if label_names or el.get("data-qweb-name") is not None:
+            node["aria_label"] = _clean(_accessible_name(el), 200)
         node.update(
             checked=_flag(el, "checked", "checked"), selected=_flag(el, "selected", "selected"),
             focused=_flag(el, "focused"), visible=vis, acted=_flag(el, "acted"), bbox=bbox, leaf=True,

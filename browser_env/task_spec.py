@@ -44,6 +44,10 @@ class TaskSpec:
         reload_on_reset: load the page afresh for every episode (user forms).
         deterministic: whether a seed gives the same episode every time.
         note: why a task is not deterministic, or other caveats.
+        label_names: observe each form control's accessible name (its ``<label>``'s words,
+            ``aria-labelledby``, ``aria-label``, ``title``) in its ``aria_label`` attribute, as
+            a screen reader reads it; else ``aria-label`` or ``title`` only. The form pages
+            (the form families and user forms) do, where a label beside a box names it.
     """
 
     name: str
@@ -63,6 +67,7 @@ class TaskSpec:
     fields_from_utterance: Callable[[str], list[tuple[str, str]]] | None = field(default=None, compare=False)
     deterministic: bool = True
     note: str = ""
+    label_names: bool = False
 
     def to_dict(self) -> dict:
         """JSON-able metadata (for ``qweb tasks --json``)."""
@@ -78,6 +83,7 @@ class TaskSpec:
             "trivial": self.trivial,
             "deterministic": self.deterministic,
             "note": self.note,
+            "label_names": self.label_names,
         }
 
 

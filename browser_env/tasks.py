@@ -35,6 +35,7 @@ def load_spec(meta_path: Path, root: Path) -> TaskSpec:
         max_fields=int(meta["max_fields"]),
         instruction_space=meta.get("instruction_space"),
         trivial=bool(meta.get("trivial", False)),
+        label_names=bool(meta.get("label_names", False)),
     )
 
 

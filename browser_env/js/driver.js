@@ -65,6 +65,11 @@
   const setAttr = uncurry(Element.prototype.setAttribute);
   const removeAttr = uncurry(Element.prototype.removeAttribute);
   const closest = uncurry(Element.prototype.closest);
+  // The <label>s of each kind of labelable control that takes a value (extract.js's accessible names).
+  const LABELS_OF = { __proto__: null };
+  for (const [tag, ctor] of [['INPUT', HTMLInputElement], ['SELECT', HTMLSelectElement], ['TEXTAREA', HTMLTextAreaElement]]) {
+    LABELS_OF[tag] = uncurry(getOwnPropertyDescriptor(ctor.prototype, 'labels').get);
+  }
   const checkVisibility = Element.prototype.checkVisibility ? uncurry(Element.prototype.checkVisibility) : null;
   const HTMLElementProto = HTMLElement.prototype;
   const htmlFocus = uncurry(HTMLElement.prototype.focus);

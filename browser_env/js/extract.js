@@ -33,6 +33,48 @@
     return s;
   }
 
+  // A form control's accessible name as a screen reader reads it out (the WAI accessible-name
+  // order, shortened): the text of the elements its aria-labelledby names, else its aria-label,
+  // else the text of its <label>s (label for=, or one wrapping it; the controls inside left out),
+  // else its title. Read for the tasks that ask (opts.label_names: the form pages), where a field
+  // is named by a label beside it as often as by words on the box itself.
+  let labelNames = false;
+  const LABEL_SKIP = lookup(['INPUT', 'SELECT', 'TEXTAREA', 'BUTTON', 'SCRIPT', 'STYLE']);
+  function labelText(node) {
+    let s = '';
+    const nodes = node.childNodes;
+    for (let i = 0; i < nodes.length; i++) {
+      const c = nodes[i];
+      if (c.nodeType === 3) s += c.nodeValue;
+      else if (c.nodeType === 1 && LABEL_SKIP[c.tagName] !== true) s += ' ' + labelText(c) + ' ';
+    }
+    return s;
+  }
+  function accessibleName(el) {
+    const ids = getAttr(el, 'aria-labelledby');
+    if (ids) {
+      let s = '';
+      const words = strTrim(ids);
+      let start = 0;
+      for (let i = 0; i <= words.length; i++) {
+        if (i < words.length && strCharCode(words, i) > 32) continue;
+        if (i > start) { const named = getById(document, strSlice(words, start, i)); if (named) s += ' ' + labelText(named); }
+        start = i + 1;
+      }
+      if (strTrim(s)) return s;
+    }
+    const aria = getAttr(el, 'aria-label');
+    if (aria) return aria;
+    const labelsOf = LABELS_OF[el.tagName];
+    if (labelsOf !== undefined) {
+      const labels = labelsOf(el);
+      let s = '';
+      for (let i = 0; i < labels.length; i++) s += ' ' + labelText(labels[i]);
+      if (strTrim(s)) return s;
+    }
+    return getAttr(el, 'title') || '';
+  }
+
   function rootElement() { return getById(document, 'area') || document.body; }
 
   // What a page shows at the top level of <body>, outside the task area: widget libraries move
@@ -74,7 +116,9 @@
     name: function (el) { return getAttr(el, 'name') || ''; },
     type: function (el) { return getAttr(el, 'type') || ''; },
     placeholder: function (el) { return getAttr(el, 'placeholder') || ''; },
-    aria_label: function (el) { return clean(getAttr(el, 'aria-label') || getAttr(el, 'title') || '', 200); },
+    aria_label: function (el) {
+      return clean(labelNames ? accessibleName(el) : getAttr(el, 'aria-label') || getAttr(el, 'title') || '', 200);
+    },
   };
   const ATTRIBUTES = ELEMENTS.attributes;
   const READ = [];
@@ -112,6 +156,7 @@
     const cap = opts.cap || 100;
     const includeHidden = Boolean(opts.include_hidden);
     const textLen = opts.text_length || 120;
+    labelNames = opts.label_names === true;
     const rows = [];
     const actedRows = [];
     const els = [];

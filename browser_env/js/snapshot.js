@@ -1,7 +1,7 @@
 // qweb driver, part: the page as HTML with its live state. browser_env.browser.driver_script
 // joins the parts into driver.js's one function scope, so names are shared with the other parts.
 //
-  const SNAPSHOT_KEYS = ['ref', 'visible', 'bbox', 'value', 'checked', 'selected', 'focused', 'acted'];
+  const SNAPSHOT_KEYS = ['ref', 'visible', 'bbox', 'value', 'checked', 'selected', 'focused', 'acted', 'name'];
 
   /**
    * The page as HTML with live state written into attributes, so a static
@@ -25,6 +25,7 @@
         'data-qweb-selected': n.selected ? '1' : '0', 'data-qweb-focused': n.focused ? '1' : '0',
         'data-qweb-acted': n.acted ? '1' : '0',
       };
+      if (opts && opts.label_names === true) attrs['data-qweb-name'] = n.aria_label; // the accessible name
       for (const k in attrs) if (hasOwn(attrs, k)) setAttr(el, k, attrs[k]);
       marked[marked.length] = el;
     }

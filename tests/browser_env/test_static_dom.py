@@ -5,6 +5,8 @@ from __future__ import annotations
 import pytest
 
 import browser_env
+from browser_env.env import WebEnv
+from browser_env.forms import form_task
 from browser_env.static_dom import extract_static
 
 pytestmark = pytest.mark.browser
@@ -15,7 +17,7 @@ def test_live_and_static_extraction_agree_on_first_page(task):
     env = browser_env.make_env(task).unwrapped
     try:
         obs, _ = env.reset(seed=11)
-        live = env._call("extract", {"cap": 100})
+        live = env._call("extract", {"cap": 100, "label_names": env.task.label_names})
         static = extract_static(env.snapshot_html(), cap=100)
     finally:
         env.close()
@@ -54,3 +56,58 @@ def test_a_script_built_select_shows_its_options_as_separate_words():
     select = next(e for e in obs["elements"] if e["tag"] == "select")
     assert select["leaf"] and select["text"] == " ".join(options) and target in options and len(options) > 2
     assert next(e for e in static["elements"] if e["tag"] == "select")["text"] == select["text"]
+
+
+# Every way a page names a box, and what a screen reader reads out for each.
+NAMED = """<html><body><div id="area">
+<label for="u">User <b>name</b></label><input id="u">
+<label>Country <select id="c"><option>France</option><option>Peru</option></select></label>
+<span id="n1">Card</span><span id="n2">number</span><input id="cc" aria-labelledby="n1 n2" aria-label="ignored">
+<input id="a" aria-label="Promo code" title="not this">
+<input id="t" title="Search the site">
+<label for="p">Password</label><label for="p">(6+ letters)</label><input id="p" type="password">
+<span>Phone</span><input id="ph">
+<input type="checkbox" id="k"><label for="k">Remember me</label>
+</div></body></html>"""
+NAMES = {"u": "User name", "c": "Country", "cc": "Card number", "a": "Promo code", "t": "Search the site",
+         "p": "Password (6+ letters)", "ph": "", "k": "Remember me"}
+
+
+def test_plain_html_gives_each_box_the_name_a_screen_reader_reads():
+    by_id = {e["id"]: e["aria_label"] for e in extract_static(NAMED, label_names=True)["elements"] if e["id"]}
+    assert {k: by_id[k] for k in NAMES} == NAMES
+    plain = {e["id"]: e["aria_label"] for e in extract_static(NAMED)["elements"] if e["id"]}
+    assert plain["u"] == plain["c"] == plain["p"] == "" and plain["a"] == "Promo code" and plain["cc"] == "ignored"
+
+
+def test_a_form_page_observes_the_same_names_live_as_static_and_a_page_script_cannot_change_them(tmp_path):
+    page = tmp_path / "named.html"
+    # The page replaces the getters the driver reads labels with, and the label's text node.
+    page.write_text(NAMED.replace("</div></body>", """</div><script>
+      for (const C of [HTMLInputElement, HTMLSelectElement])
+        Object.defineProperty(C.prototype, 'labels', { get() { return []; } });
+      Element.prototype.getAttribute = function () { return 'forged'; };
+    </script></body>"""))
+    spec = tmp_path / "named.json"
+    spec.write_text('{"name": "named", "submit": "#k", "instructions": [{"fields": [["user", "ada"]]}], '
+                    '"goal": [{"selector": "#u", "check": "value", "field": "user"}]}')
+    env = WebEnv(form_task(page, spec))
+    try:
+        obs, _ = env.reset(seed=0)
+        snapshot = env.snapshot_html()
+    finally:
+        env.close()
+    live = {e["id"]: e["aria_label"] for e in obs["elements"] if e["id"]}
+    assert {k: live[k] for k in NAMES} == NAMES
+    assert {e["id"]: e["aria_label"] for e in extract_static(snapshot)["elements"] if e["id"]} == live
+
+
+def test_the_bundled_clones_and_official_pages_keep_aria_label_or_title_only():
+    assert not browser_env.get_task("login-user").label_names
+    assert browser_env.get_task("form-mix").label_names and browser_env.get_task("form-checkout").label_names
+    env = browser_env.make_env("login-user").unwrapped
+    try:
+        obs, _ = env.reset(seed=0)
+    finally:
+        env.close()
+    assert [e["aria_label"] for e in obs["elements"] if e["tag"] == "input"] == ["", ""]
