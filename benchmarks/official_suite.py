@@ -11,7 +11,7 @@ subset can be run at any time.
 
 - ``--paper`` (the default without TASKs): the paper's thirteen with the paper's variants, each
   its own preset ``miniwob/<task>/qweb`` (``miniwob/click-pie/se``, ``miniwob/social-media-all/se-ar``).
-- ``--general``: every TASK with the one general preset ``miniwob/qweb``, only ``run.task`` set,
+- ``--general``: every TASK with the one general preset ``miniwob/general``, only ``run.task`` set,
   no per-task tuning. Without TASKs, the sweep: every registered official task but those
   ``official_sweep.json`` leaves out, each with its reason (drag, coordinates, pixels, text the
   instruction does not hold, keys no action sends).
@@ -41,7 +41,7 @@ PAPER_TASKS = ("click-button", "click-collapsible", "click-dialog", "click-link"
                "enter-password", "login-user", "navigate-tree", "enter-date", "choose-list", "click-pie",
                "social-media-all")
 """The thirteen official tasks of the paper's Figure 4."""
-GENERAL = "miniwob/qweb"
+GENERAL = "miniwob/general"
 ANCHORS = json.loads((Path(__file__).with_name("official_anchors.json")).read_text())["tasks"]
 COLUMNS = (("qweb_paper_percent", "QWeb paper", 1.0), ("wge_percent", "WGE", 1.0), ("cc_net", "CC-Net", 100.0),
            ("human", "human", 100.0))
