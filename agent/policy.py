@@ -75,8 +75,12 @@ def composite_q(q: QOutput, actions: torch.Tensor) -> torch.Tensor:
     return q.q_element[rows, e] + q.q_kind[rows, e, k] + q_type
 
 
-def _composite_table(q: QOutput) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """Best composite Q per element (B, N), -inf where nothing is allowed, and its kind and field."""
+def composite_table(q: QOutput) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Best composite Q per element (B, N), -inf where nothing is allowed, and its kind and field (B, N) each.
+
+    The greedy action is the element with the largest entry, with its kind and field: what a
+    policy acts on, where the element head alone (``q_element``) can rank another element first.
+    """
     ninf = float("-inf")
     q_t = q.q_field.masked_fill(~q.field_mask[:, None, :], ninf)  # (B, N, F)
     best_t, best_f = q_t.max(-1)  # (B, N)
@@ -90,14 +94,14 @@ def _composite_table(q: QOutput) -> tuple[torch.Tensor, torch.Tensor, torch.Tens
 
 def max_composite_q(q: QOutput) -> torch.Tensor:
     """The largest composite Q (equation 1) over allowed actions -> (B,); 0 where none is allowed."""
-    per_element, _, _ = _composite_table(q)
+    per_element, _, _ = composite_table(q)
     best = per_element.amax(1)  # (B,)
     return torch.where(torch.isfinite(best), best, torch.zeros_like(best))
 
 
 def best_composite_actions(q: QOutput) -> torch.Tensor:
     """The allowed actions with the largest composite Q -> (B, 3) (for Double DQN targets)."""
-    per_element, kind, field = _composite_table(q)
+    per_element, kind, field = composite_table(q)
     rows = torch.arange(per_element.shape[0], device=per_element.device)
     e = per_element.argmax(1)  # (B,)
     return torch.stack([e, kind[rows, e], field[rows, e]], 1)

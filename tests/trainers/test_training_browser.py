@@ -70,6 +70,9 @@ def test_record_writes_screenshots_trace_and_report(enter_text_run, tmp_path):
     for step in trace:
         assert (folder / step["screenshot"]).read_bytes()[:4] == b"\x89PNG"
         assert step["q_top"]["element"] and step["elements"] and step["instruction"]["fields"]
+        # The greedy action is the best composite one, whatever the element head alone ranks first.
+        best = step["q_top"]["action"][0]
+        assert best["index"] == step["action"]["element"] and best["label"].startswith(("click ", "type "))
         assert {"reward", "potential", "action"} <= set(step)
     report = (folder / "report.html").read_text()
     assert report.count("data:image/png;base64,") == len(trace) + 1  # every step and the final page

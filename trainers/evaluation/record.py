@@ -6,7 +6,8 @@ Layout of ``out_dir``::
     episode_000/
         step_00.png ...        the page before each step (and final.png after the last)
         trace.jsonl            one line per step: instruction, tree summary, action,
-                               top Q-values per head, reward, potential
+                               top Q-values per head and of the composite actions
+                               (what the greedy policy ranks), reward, potential
         report.html            the screenshots with the chosen element outlined
                                (images embedded as base64: the file stands alone)
 """
@@ -22,6 +23,8 @@ from pathlib import Path
 from typing import Any
 
 import torch
+
+from agent.policy import composite_table
 
 logger = logging.getLogger(__name__)
 
@@ -66,7 +69,12 @@ def top_q_values(q: Any, obs: dict, action: dict, k: int = TOP_K) -> dict[str, A
     e = min(int(action["element"]), max(n - 1, 0))
     fields = [f"{f['key']}={f['value']}" for f in obs["fields"]]
     n_fields = len(fields)
+    per_element, kind, field = composite_table(q)
+    acts = [(f"type {fields[int(field[0, i])]} into " if int(kind[0, i]) == 1 and fields else "click ") + el_labels[i]
+            for i in range(n)]
     return {
+        # What the greedy action is chosen by (equation 1: element + kind + field heads, best per element).
+        "action": top(per_element[0, :n], torch.isfinite(per_element[0, :n]), acts),
         "element": top(q.q_element[0, :n], q.element_mask[0, :n], el_labels),
         "kind": top(q.q_kind[0, e], q.kind_mask[0, e], list(KIND_NAMES)),
         "field": top(q.q_field[0, e, :n_fields], q.field_mask[0, :n_fields], fields) if n_fields else [],
