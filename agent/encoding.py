@@ -238,6 +238,23 @@ def _field_within(words: tuple[str, ...], field_values: list[tuple[str, ...]]) -
     return -1
 
 
+def _value_slots(values: list[list[str]]) -> dict[str, str]:
+    """Each word of the fields' values -> the slot of the first field whose value has it.
+
+    A slot ("<value 0>") is no word tokenize can give, so no page text becomes one.
+    """
+    slot: dict[str, str] = {}
+    for f, words in enumerate(values):
+        for w in words:
+            slot.setdefault(w, f"<value {f}>")
+    return slot
+
+
+def _slotted(words: list[str], slot: dict[str, str]) -> list[str]:
+    """``words`` with each value word replaced by its slot (``slot`` empty: unchanged)."""
+    return [slot.get(w, w) for w in words] if slot else words
+
+
 def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfig,
                        grow: bool = True) -> EncodedObs:
     """Encode an env observation (docs/observation.md) once, for the policy and the replay buffer.
@@ -265,9 +282,13 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
     matches = _Matches(tuple(obs["fields"]), n_tok, config.keep_case)
     key_tokens = np.zeros((n_fields, ft), dtype=id_dtype)
     value_tokens = np.zeros((n_fields, ft), dtype=id_dtype)
+    # value_slots: a value's words are embedded as their field's slot wherever they occur, so a
+    # name scores by being the instruction's, not by what its own embedding learnt (on
+    # navigate-tree a seed failed every episode asking for one name of the 72, "Lucian").
+    slot = _value_slots(matches.values) if config.value_slots else {}
     for f in range(n_fields):
         for out, words in ((key_tokens, matches.keys[f]), (value_tokens, matches.values[f])):
-            ids = vocab.ids(words[:ft], grow)
+            ids = vocab.ids(_slotted(words[:ft], slot), grow)
             out[f, : len(ids)] = ids
 
     elements = obs["elements"]
@@ -295,7 +316,7 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
             value_field[i] = _field_within(value_words, field_values)
         for a, words in enumerate(attributes):
             if words:
-                ids = vocab.ids(words[:n_tok], grow)
+                ids = vocab.ids(_slotted(words[:n_tok], slot), grow)
                 tokens[i, a, : len(ids)] = ids
         if not matches.all_words.isdisjoint(w for words in attributes for w in words):
             matches.add_element(i, attributes)
@@ -311,7 +332,7 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
         key_tokens=torch.from_numpy(key_tokens),
         value_tokens=torch.from_numpy(value_tokens),
         overlap_pos=torch.tensor(matches.ov_pos, dtype=torch.int16).reshape(-1, 2),
-        overlap_token=torch.tensor(vocab.ids(matches.ov_tok, grow), dtype=torch.int32),
+        overlap_token=torch.tensor(vocab.ids(_slotted(matches.ov_tok, slot), grow), dtype=torch.int32),
         overlap_weight=torch.tensor(matches.ov_w, dtype=torch.float32),
         shallow_pos=torch.tensor(matches.sh_pos, dtype=torch.int16).reshape(-1, 3),
         shallow_value=torch.tensor(matches.sh_val, dtype=torch.float32),

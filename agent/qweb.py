@@ -54,6 +54,8 @@ class QWebConfig:
     """With shallow, Q_shallow(s, a_D) also reads this many ReLU units max-pooled over the other elements (0: off)."""
     keep_case: bool = False
     """Words keep their case: "Okay" and "okay" are two words (False: every word lower-cased)."""
+    value_slots: bool = False
+    """A value's words are embedded as their field's slot (<value 0>, ...) in instruction and page (False: as in the paper)."""
 
     def __post_init__(self) -> None:
         """Reject sizes the network cannot use, before anything is built.

@@ -158,3 +158,26 @@ def test_keep_case_tells_okay_from_okay() -> None:
     kept = encode_observation(obs, Vocabulary(1000), dataclasses.replace(CONFIG, keep_case=True))
     assert rows(kept) == [2]  # only the button written as the instruction writes it
     assert not torch.equal(kept.element_tokens[1], kept.element_tokens[2])
+
+
+def test_value_slots_embed_a_named_word_as_its_field_not_as_itself() -> None:
+    # navigate-tree: a seed failed every episode that asked for one of its 72 names; with slots
+    # the target's words get the field's slot wherever they occur, whatever the name.
+    slotted = dataclasses.replace(CONFIG, value_slots=True)
+    vocab, plain_vocab = Vocabulary(1000), Vocabulary(1000)
+    text = ATTRIBUTES.index("text")
+    seen = []
+    for target, words in (("Lucian", ["Brigid", "Lucian"]), ("Brigid", ["Brigid", "Lucian"])):
+        obs = buttons(target, words, words.index(target))
+        enc, plain = encode_observation(obs, vocab, slotted), encode_observation(obs, plain_vocab, CONFIG)
+        at = 1 + words.index(target)
+        other = 1 + 1 - words.index(target)
+        seen.append((enc.element_tokens[at, text, 0].item(), enc.value_tokens[0, 0].item(),
+                     enc.overlap_token.tolist(), plain.element_tokens[at, text, 0].item()))
+        assert enc.element_tokens[other, text, 0] != enc.element_tokens[at, text, 0]  # the other name is itself
+        assert torch.equal(enc.shallow_pos, plain.shallow_pos) and torch.equal(enc.shallow_value, plain.shallow_value)
+        assert torch.equal(enc.key_tokens, plain.key_tokens)  # keys keep their words
+    (slot_a, value_a, overlap_a, plain_a), (slot_b, value_b, overlap_b, plain_b) = seen
+    assert slot_a == slot_b == value_a == value_b and overlap_a == overlap_b == [slot_a]
+    assert plain_a != plain_b  # without slots each name is its own word
+    assert "<value 0>" in vocab.to_dict()["words"] and "<value 0>" not in plain_vocab.to_dict()["words"]

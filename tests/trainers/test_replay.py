@@ -109,6 +109,29 @@ def test_pack_records_handles_none_numpy_and_tuples():
         unpack_records(EncodedObs, tensors, meta)
 
 
+def test_packing_with_the_cache_matches_packing_without_it(fake_obs):
+    # A replay packs its records at every checkpoint and caches each record's flattened fields;
+    # after records leave and others come, the cached packing must still be the plain one.
+    obs = encoded(fake_obs, range(8))
+    cache: dict = {}
+    for batch in (obs[:5], obs[2:8], obs[::-1]):
+        cached, plain = pack_records(batch, cache), pack_records(batch)
+        assert cached[1] == plain[1]
+        assert cached[0].keys() == plain[0].keys()
+        assert all(cached[0][k].dtype == plain[0][k].dtype and torch.equal(cached[0][k], plain[0][k]) for k in plain[0])
+        assert set(cache) == {id(o) for o in batch}  # only the records of the last call are kept
+    back = unpack_records(EncodedObs, *pack_records(obs[::-1], cache))
+    for a, b in zip(back, obs[::-1], strict=True):
+        assert_same_obs(a, b)
+
+
+def test_pack_records_refuses_a_field_that_changes_dtype():
+    recs = [Record(torch.zeros(2, 3), np.ones((1, 2), np.float32), (), 1),
+            Record(torch.zeros(2, 3, dtype=torch.int64), np.ones((1, 2), np.float32), (), 2)]
+    with pytest.raises(TypeError, match="changes dtype"):
+        pack_records(recs)
+
+
 def test_a_flipped_bit_or_a_changed_tensor_is_refused(tmp_path, fake_obs, flip_tensor_bit):
     obs = encoded(fake_obs, range(5))
     rb = ReplayBuffer(7, seed=3)

@@ -45,6 +45,8 @@ def _fields_of(obj: Any) -> dict[str, Any]:
 
 
 def _to_json(value: Any) -> Any:
+    if type(value) is list and all(type(v) is int for v in value):
+        return value  # refs, the common case: already JSON
     if isinstance(value, (list, tuple)):
         return [_to_json(v) for v in value]
     if isinstance(value, dict):
@@ -56,12 +58,15 @@ def _to_json(value: Any) -> Any:
     raise TypeError(f"cannot serialise a {type(value).__name__} field")
 
 
-def pack_records(objs: list[Any]) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
+def pack_records(objs: list[Any], cache: dict[int, tuple[Any, list[Any]]] | None = None,
+                 ) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
     """Flatten same-typed dataclass records into concatenated tensors and JSON metadata.
 
     Args:
         objs: dataclass (or NamedTuple) instances of one type; tensor fields must keep
             their dtype and number of dimensions across records (None is allowed).
+        cache: each record's flattened fields by ``id``, kept between calls (a replay packs the
+            same records at every checkpoint); replaced by the entries of ``objs``.
 
     Returns:
         ``(tensors, meta)``: tensors named ``<field>.data`` / ``.shapes`` / ``.present``
@@ -69,31 +74,63 @@ def pack_records(objs: list[Any]) -> tuple[dict[str, torch.Tensor], dict[str, An
     """
     if not objs:
         return {}, {"cls": None, "n": 0, "fields": {}}
-    columns: dict[str, list[Any]] = {name: [] for name in _fields_of(objs[0])}
+    names = list(_fields_of(objs[0]))
+    cls = type(objs[0])
+    if any(type(obj) is not cls for obj in objs):
+        raise TypeError(f"records of more than one type (the first is {cls.__name__})")
+    # Every checkpoint packs the whole replay (12k records of 13 fields on a short run): the
+    # work per record, a numpy view of each tensor field, is done once per record and cached.
+    rows = []
+    kept: dict[int, tuple[Any, list[Any]]] = {}
     for obj in objs:
-        for name, value in _fields_of(obj).items():
-            columns[name].append(value)
+        hit = cache.get(id(obj)) if cache is not None else None
+        parts = hit[1] if hit is not None and hit[0] is obj else _record_parts(obj, names)
+        kept[id(obj)] = (obj, parts)
+        rows.append(parts)
+    if cache is not None:
+        cache.clear()
+        cache.update(kept)
     tensors: dict[str, torch.Tensor] = {}
     fields: dict[str, Any] = {}
-    for name, values in columns.items():
-        sample = next((v for v in values if v is not None), None)
+    for j, name in enumerate(names):
+        column = [row[j] for row in rows]
+        sample = next((getattr(obj, name) for obj in objs if getattr(obj, name) is not None), None)
         if isinstance(sample, (torch.Tensor, np.ndarray)):
-            as_numpy = isinstance(sample, np.ndarray)
-            ts = [None if v is None else torch.as_tensor(v) for v in values]
-            ref = torch.as_tensor(sample)
-            for t in ts:
-                if t is not None and (t.dtype != ref.dtype or t.dim() != ref.dim()):
-                    raise TypeError(f"field {name!r} changes dtype or rank between records")
-            present = torch.tensor([t is not None for t in ts], dtype=torch.bool)
-            shapes = torch.tensor([list(t.shape) if t is not None else [0] * ref.dim() for t in ts], dtype=torch.int64)
-            data = [t.reshape(-1) for t in ts if t is not None]
-            tensors[f"{name}.data"] = torch.cat(data) if data else torch.empty(0, dtype=ref.dtype)
-            tensors[f"{name}.shapes"] = shapes.reshape(len(ts), ref.dim())
-            tensors[f"{name}.present"] = present
-            fields[name] = {"kind": "numpy" if as_numpy else "tensor"}
+            tensors.update(_pack_column(name, column, torch.as_tensor(sample)))
+            fields[name] = {"kind": "numpy" if isinstance(sample, np.ndarray) else "tensor"}
         else:
-            fields[name] = {"kind": "tuple" if isinstance(sample, tuple) else "json", "values": _to_json(values)}
-    return tensors, {"cls": type(objs[0]).__name__, "n": len(objs), "fields": fields}
+            fields[name] = {"kind": "tuple" if isinstance(sample, tuple) else "json", "values": _to_json(column)}
+    return tensors, {"cls": cls.__name__, "n": len(objs), "fields": fields}
+
+
+def _record_parts(obj: Any, names: list[str]) -> list[Any]:
+    """A record's fields, each tensor or array as ``(flat numpy view, shape)``."""
+    parts: list[Any] = []
+    for name in names:
+        v = getattr(obj, name)
+        if isinstance(v, (torch.Tensor, np.ndarray)):
+            a = v.numpy() if isinstance(v, torch.Tensor) else v
+            parts.append((a.reshape(-1), a.shape))
+        else:
+            parts.append(v)
+    return parts
+
+
+def _pack_column(name: str, column: list[Any], ref: torch.Tensor) -> dict[str, torch.Tensor]:
+    """One tensor field of every record: its data concatenated, a shape table and a presence mask."""
+    dtype, ndim = ref.numpy().dtype, ref.dim()
+    for part in column:
+        flat = type(part) is tuple and len(part) == 2 and isinstance(part[0], np.ndarray)
+        if part is not None and (not flat or part[0].dtype != dtype or len(part[1]) != ndim):
+            raise TypeError(f"field {name!r} changes dtype or rank between records")
+    present = [part is not None for part in column]
+    shapes = np.array([part[1] if part is not None else (0,) * ndim for part in column], dtype=np.int64)
+    data = [part[0] for part in column if part is not None]
+    return {
+        f"{name}.data": torch.from_numpy(np.concatenate(data)) if data else torch.empty(0, dtype=ref.dtype),
+        f"{name}.shapes": torch.from_numpy(shapes.reshape(len(column), ndim)),
+        f"{name}.present": torch.tensor(present, dtype=torch.bool),
+    }
 
 
 def unpack_records(cls: type, tensors: dict[str, torch.Tensor], meta: dict[str, Any]) -> list[Any]:
@@ -177,6 +214,7 @@ class ReplayBuffer:
         self.pos = 0
         self.full = False
         self.rng = np.random.default_rng(seed)
+        self._pack_cache: dict[int, tuple[Any, list[Any]]] = {}  # pack_records' cache, between saves
 
     def __len__(self) -> int:
         """Transitions currently stored."""
@@ -233,7 +271,7 @@ class ReplayBuffer:
 
         obs_idx = torch.tensor([ref(self.obs[i]) for i in range(n)], dtype=torch.int64)
         next_idx = torch.tensor([ref(self.next_obs[i]) for i in range(n)], dtype=torch.int64)
-        obs_tensors, obs_meta = pack_records(unique)
+        obs_tensors, obs_meta = pack_records(unique, self._pack_cache)
         meta = {
             "capacity": self.capacity,
             "pos": self.pos,
