@@ -35,7 +35,8 @@
   }
 
   // Boxes whose value the browser keeps in its own format: a partial value never sticks, so
-  // typing them one character at a time into `value` leaves them empty.
+  // typing them one character at a time into `value` leaves them empty. Date and time boxes
+  // take what a keyboard user's segments make of the text; the others the text whole.
   const DATE_LIKE = lookup(['date', 'month', 'week', 'time', 'datetime-local']);
 
   // The digit runs of a text, in a null-prototype record (a page may put setters on Array.prototype).
@@ -68,6 +69,30 @@
     return pad(g[2], 4) + '-' + pad(g[0], 2) + '-' + pad(g[1], 2);
   }
 
+  /** A time box's value (HH:MM, 24 hours) from what a keyboard user types into its segments. */
+  function timeValue(text) {
+    // Chromium's en-US time box: hour and minute segments, then AM/PM (8:04 PM, 8:04PM, 0804PM),
+    // or the value's own 24-hour form (20:04). Anything else leaves the box empty.
+    const g = digitGroups(text);
+    if (g.length === 1 && g[0].length >= 3 && g[0].length <= 4) {
+      g[1] = strSlice(g[0], g[0].length - 2); g[0] = strSlice(g[0], 0, g[0].length - 2); g.length = 2;
+    }
+    if (g.length < 2 || g[0].length > 2 || g[1].length > 2) return '';
+    let half = '';
+    for (let i = 0; i < text.length; i++) {
+      const code = strCharCode(text, i);
+      if (code === 65 || code === 97) half = 'am';
+      else if (code === 80 || code === 112) half = 'pm';
+    }
+    let hour = +g[0];
+    const minute = +g[1];
+    if (half !== '' && (hour < 1 || hour > 12)) return '';
+    if (half === 'pm' && hour < 12) hour += 12;
+    if (half === 'am' && hour === 12) hour = 0;
+    if (hour > 23 || minute > 59) return '';
+    return pad('' + hour, 2) + ':' + pad('' + minute, 2);
+  }
+
   function typeInto(el, text) {
     focus(el);
     const tag = el.tagName;
@@ -96,7 +121,7 @@
         fire(el, 'keydown', KeyboardEventCtor, { key: chars[i] });
         fire(el, 'keyup', KeyboardEventCtor, { key: chars[i] });
       }
-      el.value = dateType === 'date' ? dateValue(chars) : chars;
+      el.value = dateType === 'date' ? dateValue(chars) : dateType === 'time' ? timeValue(chars) : chars;
       fire(el, 'input', InputEventCtor, { data: chars, inputType: 'insertText' });
       fire(el, 'change', EventCtor);
       return true;

@@ -195,3 +195,20 @@ def test_typing_a_date_into_a_date_box_fills_it_as_its_segments_do(browser):
         assert (reward, terminated, info["success"]) == (1.0, True, True)
     finally:
         env.close()
+
+
+@pytest.mark.browser
+def test_typing_a_time_into_a_time_box_fills_it_as_its_segments_do(browser):
+    # enter-time asks for "8:04PM" and its box is an <input type="time">, whose value is HH:MM:
+    # the text typed whole left it empty, and the general sweep's row read 0.
+    env = browser_env.make_env("miniwob:enter-time")
+    try:
+        obs, _ = env.reset(seed=4)
+        fields = [f["key"] for f in obs["fields"]]
+        box = _element(obs, "input")
+        obs, reward, terminated, _, _ = env.step({"element": box, "kind": 1, "field": fields.index("target")})
+        assert obs["elements"][box]["value"] and not terminated
+        obs, reward, terminated, _, info = env.step({"element": _element(obs, "button", "Submit"), "kind": 0, "field": 0})
+        assert (reward, terminated, info["success"]) == (1.0, True, True)
+    finally:
+        env.close()
