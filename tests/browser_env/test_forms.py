@@ -307,56 +307,38 @@ def test_every_example_form_is_solved_by_its_oracle_and_rarely_by_chance(name):
         env.close()
 
 
-@pytest.mark.browser
-def test_a_time_box_takes_a_time_as_a_keyboard_user_types_it(tmp_path):
-    # The official enter-time asks for "8:04PM"; a time box keeps HH:MM (24 hours) and takes no
-    # other text, so typing it whole left the box empty and every episode failed.
-    typed = {"pm": "8:04PM", "am": "12:15 am", "h24": "14:30", "digits": "0804PM", "bad": "25:00", "words": "noon"}
-    boxes = "".join(f'<input type="time" id="{k}">' for k in typed)
-    page = f'<html><body><form>{boxes}<button id="go" type="button">Go</button></form></body></html>'
-    (tmp_path / "times.html").write_text(page)
-    (tmp_path / "times.json").write_text(json.dumps({
-        "name": "times", "submit": "#go", "max_steps": 8,
-        "instructions": [{"fields": [[k, v] for k, v in typed.items()], "utterance": "Fill in the times."}],
-        "goal": [{"selector": "#pm", "check": "value", "equals": "20:04"}]}))
-    env = WebEnv(form_task(tmp_path / "times.html", tmp_path / "times.json"))
-    try:
-        obs, _ = env.reset(seed=0)
-        keys = [f["key"] for f in obs["fields"]]
-        for key in typed:
-            box = next(i for i, e in enumerate(obs["elements"]) if e["id"] == key)
-            obs, _, terminated, _, info = env.step({"element": box, "kind": 1, "field": keys.index(key)})
-            assert not terminated and not info.get("invalid"), key
-        values = {e["id"]: e["value"] for e in obs["elements"] if e["id"] in typed}
-        assert values == {"pm": "20:04", "am": "00:15", "h24": "14:30", "digits": "20:04", "bad": "", "words": ""}
-        _, reward, terminated, _, _ = env.step({"element": next(i for i, e in enumerate(obs["elements"]) if e["id"] == "go"),
-                                                "kind": 0, "field": 0})
-        assert (reward, terminated) == (1.0, True)
-    finally:
-        env.close()
+# Date and time boxes keep the browser's own format (yyyy-mm-dd, HH:MM) and reject partial values:
+# the type action fills them as a keyboard user's segments do. The official enter-time asks for
+# "8:04PM"; typed whole it left the box empty and every episode failed. (typed, box type, kept)
+DATE_BOXES = {
+    "us": ("03/15/2016", "date", "2016-03-15"), "iso": ("2016-3-5", "date", "2016-03-05"),
+    "digits": ("03152016", "date", "2016-03-15"), "words": ("next tuesday", "date", ""), "time": ("14:30", "time", "14:30")}
+TIME_BOXES = {
+    "pm": ("8:04PM", "time", "20:04"), "am": ("12:15 am", "time", "00:15"), "h24": ("14:30", "time", "14:30"),
+    "digits": ("0804PM", "time", "20:04"), "bad": ("25:00", "time", ""), "words": ("noon", "time", "")}
 
 
 @pytest.mark.browser
-def test_a_date_box_takes_a_date_as_a_keyboard_user_types_it(tmp_path):
-    # A date box keeps yyyy-mm-dd and rejects partial values: the type action fills it whole.
-    typed = {"us": "03/15/2016", "iso": "2016-3-5", "digits": "03152016", "words": "next tuesday", "time": "14:30"}
-    boxes = "".join(f'<input type="{"time" if k == "time" else "date"}" id="{k}">' for k in typed)
-    page = f'<html><body><form>{boxes}<button id="go" type="button">Go</button></form></body></html>'
-    (tmp_path / "dates.html").write_text(page)
-    (tmp_path / "dates.json").write_text(json.dumps({
-        "name": "dates", "submit": "#go", "max_steps": 8,
-        "instructions": [{"fields": [[k, v] for k, v in typed.items()], "utterance": "Fill in the dates."}],
-        "goal": [{"selector": "#us", "check": "value", "equals": "2016-03-15"}]}))
-    env = WebEnv(form_task(tmp_path / "dates.html", tmp_path / "dates.json"))
+@pytest.mark.parametrize("boxes", [DATE_BOXES, TIME_BOXES], ids=["date", "time"])
+def test_a_date_or_time_box_takes_its_value_as_a_keyboard_user_types_it(tmp_path, boxes):
+    html = "".join(f'<input type="{kind}" id="{k}">' for k, (_, kind, _) in boxes.items())
+    page = f'<html><body><form>{html}<button id="go" type="button">Go</button></form></body></html>'
+    first, (_, _, first_kept) = next(iter(boxes.items()))
+    (tmp_path / "boxes.html").write_text(page)
+    (tmp_path / "boxes.json").write_text(json.dumps({
+        "name": "boxes", "submit": "#go", "max_steps": 8,
+        "instructions": [{"fields": [[k, v] for k, (v, _, _) in boxes.items()], "utterance": "Fill in the boxes."}],
+        "goal": [{"selector": f"#{first}", "check": "value", "equals": first_kept}]}))
+    env = WebEnv(form_task(tmp_path / "boxes.html", tmp_path / "boxes.json"))
     try:
         obs, _ = env.reset(seed=0)
         keys = [f["key"] for f in obs["fields"]]
-        for key in typed:
+        for key in boxes:
             box = next(i for i, e in enumerate(obs["elements"]) if e["id"] == key)
             obs, _, terminated, _, info = env.step({"element": box, "kind": 1, "field": keys.index(key)})
             assert not terminated and not info.get("invalid"), key
-        values = {e["id"]: e["value"] for e in obs["elements"] if e["id"] in typed}
-        assert values == {"us": "2016-03-15", "iso": "2016-03-05", "digits": "2016-03-15", "words": "", "time": "14:30"}
+        values = {e["id"]: e["value"] for e in obs["elements"] if e["id"] in boxes}
+        assert values == {k: kept for k, (_, _, kept) in boxes.items()}
         _, reward, terminated, _, _ = env.step({"element": next(i for i, e in enumerate(obs["elements"]) if e["id"] == "go"),
                                                 "kind": 0, "field": 0})
         assert (reward, terminated) == (1.0, True)

@@ -178,36 +178,26 @@ def test_a_page_whose_utterance_is_an_object_gives_its_sentence_only(browser):
         env.close()
 
 
-@pytest.mark.browser
-def test_typing_a_date_into_a_date_box_fills_it_as_its_segments_do(browser):
-    # enter-date's box is an <input type="date">: its value is yyyy-mm-dd and a partial value never
-    # sticks, so typing one character at a time into `value` left it empty and every episode failed.
-    env = browser_env.make_env("miniwob:enter-date")
-    try:
-        obs, _ = env.reset(seed=4)
-        fields = [f["key"] for f in obs["fields"]]
-        date = dict((f["key"], f["value"]) for f in obs["fields"])["target"]
-        month, day, year = date.split("/")
-        box = _element(obs, "input")
-        obs, reward, terminated, _, _ = env.step({"element": box, "kind": 1, "field": fields.index("target")})
-        assert obs["elements"][box]["value"] == f"{year}-{month}-{day}" and not terminated
-        obs, reward, terminated, _, info = env.step({"element": _element(obs, "button", "Submit"), "kind": 0, "field": 0})
-        assert (reward, terminated, info["success"]) == (1.0, True, True)
-    finally:
-        env.close()
+def _us_date_as_iso(text: str) -> str:
+    month, day, year = text.split("/")
+    return f"{year}-{month}-{day}"
 
 
 @pytest.mark.browser
-def test_typing_a_time_into_a_time_box_fills_it_as_its_segments_do(browser):
-    # enter-time asks for "8:04PM" and its box is an <input type="time">, whose value is HH:MM:
-    # the text typed whole left it empty, and the general sweep's row read 0.
-    env = browser_env.make_env("miniwob:enter-time")
+@pytest.mark.parametrize(("task", "kept"), [("enter-date", _us_date_as_iso), ("enter-time", None)])
+def test_typing_a_date_or_time_into_its_box_fills_it_as_its_segments_do(browser, task, kept):
+    # enter-date's box is an <input type="date"> (yyyy-mm-dd), enter-time's an <input type="time">
+    # (HH:MM, asked for as "8:04PM"): a partial or other value never sticks, so typing the text
+    # into `value` left each box empty and every episode failed.
+    env = browser_env.make_env(f"miniwob:{task}")
     try:
         obs, _ = env.reset(seed=4)
         fields = [f["key"] for f in obs["fields"]]
+        target = dict((f["key"], f["value"]) for f in obs["fields"])["target"]
         box = _element(obs, "input")
         obs, reward, terminated, _, _ = env.step({"element": box, "kind": 1, "field": fields.index("target")})
-        assert obs["elements"][box]["value"] and not terminated
+        value = obs["elements"][box]["value"]
+        assert (value == kept(target) if kept else value) and not terminated
         obs, reward, terminated, _, info = env.step({"element": _element(obs, "button", "Submit"), "kind": 0, "field": 0})
         assert (reward, terminated, info["success"]) == (1.0, True, True)
     finally:
