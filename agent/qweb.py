@@ -41,7 +41,9 @@ class QWebConfig:
     kind_from_element: bool = True
     """Q(s, a_C | a_D) also reads the element encoding (False: rows of M only, as in the paper)."""
     centered_heads: bool = False
-    """Centre Q(s, a_C | a_D) and Q(s, a_T | a_D) over the allowed kinds / fields (False: raw heads, as in the paper)."""
+    """Centre Q(s, a_C | a_D) and Q(s, a_T | a_D) over the allowed kinds / fields (False: raw heads, as in the paper).
+
+    The kind head is centred only on observations whose instruction has a field (see ``forward``)."""
     value_match: bool = False
     """Tell the net which field's value each element holds (False: overlap word embeddings only, as in the paper)."""
     value_match_within: bool = False
@@ -336,7 +338,12 @@ class QWeb(nn.Module):
             # every element and every untried "type field f into e" then looked worth 2 (the
             # return is at most 1). As advantages (dueling, Wang et al. 2016) the lower heads
             # only rank kinds and fields, and Q(s, a_D) carries the level.
-            q_kind = q_kind - _masked_mean(q_kind, kind_mask)
+            # Only where the instruction has a field: without one, M is empty and Q(s, a_D) is one
+            # value for every element, so the kind head (which reads the element encoding) is all
+            # that tells them apart, and centring it over a button's one kind (click) left every
+            # button the same Q ("Click button ONE, then click button TWO.").
+            has_fields = batch.field_valid.any(1)[:, None, None]  # (B, 1, 1)
+            q_kind = torch.where(has_fields, q_kind - _masked_mean(q_kind, kind_mask), q_kind)
             q_field = q_field - _masked_mean(q_field, batch.field_valid[:, None, :].expand_as(q_field))
         return QOutput(
             q_element=q_element, q_kind=q_kind, q_field=q_field, element_mask=em,

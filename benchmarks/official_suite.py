@@ -108,7 +108,7 @@ def table(rows: list[dict]) -> list[str]:
             shared.append([100 * s["mean"], *published])
         cells = [row["task"], f"{100 * s['mean']:.1f} ({100 * s['min']:.0f}-{100 * s['max']:.0f})",
                  str(s["seeds"]) if s["seeds"] >= 3 else f"{s['seeds']} seed{'s' if s['seeds'] > 1 else ''} so far",
-                 f"`{row['preset']}`" + (f" `{' '.join(row['sets'])}`" if row["sets"] else ""),
+                 f"`{row['preset']}`" + (f" v{row['version']}" if row.get("version") else "") + (f" `{' '.join(row['sets'])}`" if row["sets"] else ""),
                  *("" if p is None else f"{p:.0f}" for p in published), _train_seconds(row)]
         lines.append("| " + " | ".join(cells) + " |")
     if shared:

@@ -76,7 +76,7 @@ def suite_py():
 
 
 def test_the_official_table_sets_each_task_beside_the_published_figures_and_means_the_shared_ones(suite_py):
-    rows = [{"task": "click-button", "preset": "miniwob/click-button/qweb", "sets": [],
+    rows = [{"task": "click-button", "preset": "miniwob/click-button/qweb", "version": 2, "sets": [],
              "summary": {"mean": 0.9, "min": 0.8, "max": 1.0, "seeds": 3},
              "per_seed": [{"train_seconds": 30.0}, {"train_seconds": 40.0}, {"train_seconds": 50.0}]},
             {"task": "book-flight", "preset": "miniwob/qweb", "sets": ['run.task="miniwob:book-flight"'],
@@ -84,7 +84,7 @@ def test_the_official_table_sets_each_task_beside_the_published_figures_and_mean
     lines = suite_py.table(rows)
     assert lines[2].startswith("| book-flight | 50.0 (50-50) | 1 seed so far |")
     assert lines[2].endswith("|  |  | 87 | 87 |  |")  # CC-Net 0.87 and human 0.87; neither paper reports it
-    assert lines[3] == "| click-button | 90.0 (80-100) | 3 | `miniwob/click-button/qweb` | 100 | 100 | 100 | 98 | 40 |"
+    assert lines[3] == "| click-button | 90.0 (80-100) | 3 | `miniwob/click-button/qweb` v2 | 100 | 100 | 100 | 98 | 40 |"
     assert lines[4] == "| mean over the 1 tasks every column reports | 90.0 | | | 100.0 | 100.0 | 100.0 | 98.0 | |"
     assert {suite_py.paper_preset(t) for t in suite_py.PAPER_TASKS} <= set(suite_py.list_presets())
 

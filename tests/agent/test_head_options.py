@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import torch
-from qweb_obs import login_form
+from qweb_obs import buttons, login_form
 
 from agent import QWeb, QWebConfig, Vocabulary, collate, encode_observation
 
@@ -73,3 +73,19 @@ def test_value_match_weight_moves_only_the_matching_entry_of_m() -> None:
     assert torch.isclose(diff[0, box, user_field], torch.tensor(2.0))
     diff[0, box, user_field] = 0.0
     assert diff.abs().max() < 1e-6
+
+
+def test_centred_heads_still_tell_buttons_apart_when_the_instruction_has_no_field() -> None:
+    # "Click button ONE, then click button TWO.": the official extractor gives no field, so M is
+    # empty and Q(s, a_D) is one value for every element; centring the kind head over a button's
+    # only kind made every button's Q the same (general preset version 2 held 0% there).
+    torch.manual_seed(0)
+    config = dataclasses.replace(CONFIG, centered_heads=True, value_match=True, shallow=True)
+    obs = buttons("ONE", ["ONE", "TWO", "cancel"], 0)
+    obs = {**obs, "fields": (), "utterance": "Click button ONE, then click button TWO."}
+    q = QWeb(config)(collate([encode_observation(obs, Vocabulary(1000), config)]))
+    clicks = q.q_element[0, 1:4] + q.q_kind[0, 1:4, 0]  # equation 1 for clicking each button
+    assert len(set(clicks.tolist())) == 3
+    # With a field, the kind head is still centred over the allowed kinds.
+    with_field = QWeb(config)(collate([encode_observation(buttons("ONE", ["ONE", "TWO"], 0), Vocabulary(1000), config)]))
+    assert torch.allclose(with_field.q_kind[0, 1:3, 0], torch.zeros(2), atol=1e-6)
