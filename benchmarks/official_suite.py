@@ -100,12 +100,14 @@ def table(rows: list[dict]) -> list[str]:
     """Task | qweb | the published columns, and the mean over the tasks every column reports."""
     head = ["task", "qweb: mean % (min-max)", "seeds", "preset", *(c[1] + " %" for c in COLUMNS), "train s per seed"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    shared = []
+    shared, with_cc = [], []
     for row in sorted(rows, key=lambda r: r["task"]):
         s = row["summary"]
         published = [_published(row["task"], key, f) for key, _, f in COLUMNS]
         if all(p is not None for p in published):
             shared.append([100 * s["mean"], *published])
+        if published[2] is not None:  # CC-Net: the goal of the sweep (issue 20) is its mean on the same tasks
+            with_cc.append((100 * s["mean"], published[2]))
         cells = [row["task"], f"{100 * s['mean']:.1f} ({100 * s['min']:.0f}-{100 * s['max']:.0f})",
                  str(s["seeds"]) if s["seeds"] >= 3 else f"{s['seeds']} seed{'s' if s['seeds'] > 1 else ''} so far",
                  f"`{row['preset']}`" + (f" v{row['version']}" if row.get("version") else "") + (f" `{' '.join(row['sets'])}`" if row["sets"] else ""),
@@ -115,6 +117,9 @@ def table(rows: list[dict]) -> list[str]:
         means = [sum(col) / len(shared) for col in zip(*shared, strict=True)]
         lines.append(f"| mean over the {len(shared)} tasks every column reports | {means[0]:.1f} | | | "
                      + " | ".join(f"{m:.1f}" for m in means[1:]) + " | |")
+    if with_cc:
+        ours, cc = (sum(col) / len(with_cc) for col in zip(*with_cc, strict=True))
+        lines.append(f"| mean over the {len(with_cc)} tasks CC-Net reports | {ours:.1f} | | | | | {cc:.1f} | | |")
     return lines
 
 

@@ -86,6 +86,7 @@ def test_the_official_table_sets_each_task_beside_the_published_figures_and_mean
     assert lines[2].endswith("|  |  | 87 | 87 |  |")  # CC-Net 0.87 and human 0.87; neither paper reports it
     assert lines[3] == "| click-button | 90.0 (80-100) | 3 | `miniwob/click-button/qweb` v2 | 100 | 100 | 100 | 98 | 40 |"
     assert lines[4] == "| mean over the 1 tasks every column reports | 90.0 | | | 100.0 | 100.0 | 100.0 | 98.0 | |"
+    assert lines[5] == "| mean over the 2 tasks CC-Net reports | 70.0 | | | | | 93.5 | | |"  # book-flight too
     assert {suite_py.paper_preset(t) for t in suite_py.PAPER_TASKS} <= set(suite_py.list_presets())
 
 
