@@ -22,7 +22,6 @@ import time
 from pathlib import Path
 
 import torch
-
 from update_cost import PRESET, collect_replay, make_side, time_rounds  # benchmarks/update_cost.py, beside this script
 
 from trainers.evaluation.bench import machine
