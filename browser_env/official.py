@@ -96,6 +96,9 @@ _UTTERANCE_WORDS = ("email-inbox-forward-nl", "email-inbox-forward-nl-turk", "em
 their instruction is the utterance's words, each its own field (``word 1`` ... ``word 12``), so the
 encoder reads them like any field and Type can type any one word (a name, say)."""
 UTTERANCE_WORD_FIELDS = 12
+POTENTIAL_TASKS = ("social-media-all",)
+"""Official tasks whose potential (reward augmentation) qweb reads from the page's DOM (js/miniwob_adapter.js
+POTENTIALS); every other official page has no goal items and reports 0."""
 
 
 @dataclass(frozen=True)
@@ -234,6 +237,7 @@ def _spec(name: str, root: Path, package_flags: dict[str, bool]) -> TaskSpec:
         fields_from_utterance=PackageFields(name),
         deterministic=name not in _NONDETERMINISTIC and not flagged,
         note=note,
+        potential=name in POTENTIAL_TASKS,
     )
 
 

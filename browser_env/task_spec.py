@@ -48,6 +48,9 @@ class TaskSpec:
             ``aria-labelledby``, ``aria-label``, ``title``) in its ``aria_label`` attribute, as
             a screen reader reads it; else ``aria-label`` or ``title`` only. The form pages
             (the form families and user forms) do, where a label beside a box names it.
+        potential: whether the page reports a potential of its state (the goal items held),
+            which reward augmentation (section 4.2) needs; an official page reports one only on
+            the tasks of ``official.POTENTIAL_TASKS``.
     """
 
     name: str
@@ -68,6 +71,7 @@ class TaskSpec:
     deterministic: bool = True
     note: str = ""
     label_names: bool = False
+    potential: bool = True
 
     def to_dict(self) -> dict:
         """JSON-able metadata (for ``qweb tasks --json``)."""
@@ -84,6 +88,7 @@ class TaskSpec:
             "deterministic": self.deterministic,
             "note": self.note,
             "label_names": self.label_names,
+            "potential": self.potential,
         }
 
 

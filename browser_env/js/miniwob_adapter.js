@@ -13,7 +13,8 @@
 //     episode timeout is kept dormant: our step limit ends long episodes;
 //   - status() reads WOB_DONE_GLOBAL / WOB_RAW_REWARD_GLOBAL: the raw reward
 //     has no time decay, and success means the full raw reward (1.0), as the
-//     package's get_binary_reward counts it. There are no goal items.
+//     package's get_binary_reward counts it. There are no goal items, and the
+//     potential is 0 but on the few tasks of POTENTIALS.
 // No code of the pages or of their core is copied here.
 (function () {
   'use strict';
@@ -169,6 +170,38 @@
 
   function rawReward() { return Number(window.WOB_RAW_REWARD_GLOBAL) || 0; }
 
+  // ---------------------------------------------------------- potentials --
+  // Official pages have no goal items, so their potential (reward augmentation, section 4.2) is 0,
+  // except on the tasks below, where the page's DOM shows how much of the goal its instruction
+  // states is done. Each is our own reading of the page (browser_env/official.py POTENTIAL_TASKS
+  // lists the same names).
+  const POTENTIALS = {
+    // "Click the "Like" button on all posts by @user and then click Submit.": the share of the
+    // user's buttons of that kind made active, less one for each other button made active.
+    'social-media-all': function () {
+      const bold = document.querySelectorAll('#query .bold');
+      if (bold.length < 2) return 0;
+      const kind = bold[0].textContent.trim().toLowerCase(); // Like, Reply, Retweet, Share: the buttons' classes
+      const user = bold[1].textContent;
+      let targets = 0, right = 0, wrong = 0;
+      document.querySelectorAll('#area .media').forEach(function (post) {
+        const name = post.querySelector('.username');
+        const mine = name !== null && name.textContent === user;
+        post.querySelectorAll('.reply, .retweet, .like, .share').forEach(function (button) {
+          const want = mine && button.classList.contains(kind), on = button.classList.contains('active');
+          if (want) { targets += 1; if (on) right += 1; } else if (on) wrong += 1;
+        });
+      });
+      return targets ? (right - wrong) / targets : 0;
+    },
+  };
+  const taskName = String(location.pathname).split('/').pop().replace(/\.html$/, '');
+  const potentialOf = POTENTIALS[taskName] || function () { return 0; };
+
+  function potential() {
+    try { return ep.started ? Number(potentialOf()) || 0 : 0; } catch (e) { return 0; }
+  }
+
   const QWEB = {
     version: 1,
     source: 'miniwob',
@@ -205,7 +238,7 @@
       const done = ep.started && Boolean(window.WOB_DONE_GLOBAL);
       const raw = rawReward();
       return {
-        done: done, success: done && raw >= 1 - 1e-9, potential: 0, satisfied: [], time_ms: clock.now(),
+        done: done, success: done && raw >= 1 - 1e-9, potential: potential(), satisfied: [], time_ms: clock.now(),
         error: fault, raw_reward: raw, reason: window.WOB_REWARD_REASON == null ? null : String(window.WOB_REWARD_REASON),
       };
     },

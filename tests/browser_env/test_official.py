@@ -202,3 +202,31 @@ def test_typing_a_date_or_time_into_its_box_fills_it_as_its_segments_do(browser,
         assert (reward, terminated, info["success"]) == (1.0, True, True)
     finally:
         env.close()
+
+
+@pytest.mark.browser
+def test_social_media_all_reports_the_share_of_its_goal_done_as_its_potential(browser):
+    # Official pages have no goal items (potential 0: reward augmentation would add nothing);
+    # on social-media-all the adapter reads the goal the instruction states from the page.
+    env = browser_env.make_env("miniwob:social-media-all")
+    try:
+        obs, info = env.reset(seed=4)
+        fields = {f["key"]: f["value"] for f in obs["fields"]}
+        els = obs["elements"]
+        index = {e["ref"]: i for i, e in enumerate(els)}
+
+        def post_user(i):  # the username shown in the post that holds element i
+            post = els[index[els[index[els[i]["parent"]]]["parent"]]]["ref"]
+            return next(e["text"] for e in els if e["class"] == "username" and els[index[e["parent"]]]["parent"] == post)
+
+        kind = fields["button"].lower()
+        targets = [i for i, e in enumerate(els) if e["class"] == kind and post_user(i) == fields["user"]]
+        wrong = next(i for i, e in enumerate(els) if e["class"] in {"reply", "retweet", "like", "share"} - {kind})
+        assert info["potential"] == 0 and len(targets) >= 2
+        obs, _, _, _, info = env.step({"element": targets[0], "kind": 0, "field": 0})
+        assert info["potential"] == pytest.approx(1 / len(targets))
+        obs, _, _, _, info = env.step({"element": wrong, "kind": 0, "field": 0})
+        assert info["potential"] == pytest.approx(0)
+        assert get_task("miniwob:social-media-all").potential and not get_task("miniwob:click-button").potential
+    finally:
+        env.close()

@@ -67,6 +67,8 @@ def test_show_writes_a_screenshot(tmp_path):
         (("train", "--preset", "login-user/ar", "--set", "dqn.batchsize=3", "--out", "/tmp/qweb-never-written"),
          "--set dqn.batchsize=3: DQNConfig has no field 'batchsize'"),
         (("train", "--out", "/tmp/qweb-never-written"), "say what to train: --preset NAME"),
+        (("train", "--task", "miniwob:click-button", "--set", "reward.augment=true", "--steps", "10", "--out",
+          "/tmp/qweb-never-written"), "reward.augment: the miniwob:click-button page reports no potential"),
         (("train", "--task", "click-test", "--init-from", "/no/such.pt", "--steps", "10", "--out",
           "/tmp/qweb-never-written"), "--init-from: no checkpoint at /no/such.pt"),
     ],

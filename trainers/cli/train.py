@@ -76,7 +76,10 @@ def run(args: argparse.Namespace) -> int:
 
     if not args.resume:  # a bad preset, task or value is refused before the folder is touched
         spec = _fresh(args)
-        get_task(spec.task)
+        task = get_task(spec.task)
+        if spec.configs["reward"].augment and not task.potential:
+            raise ValueError(f"reward.augment: the {spec.task} page reports no potential (it has no goal items), so "
+                             "the augmented reward would be 0 (docs/usage.md, official pages)")
         if spec.init_from and not spec.init_preset() and not os.path.exists(spec.init_from):
             raise ValueError(f"--init-from: no checkpoint at {spec.init_from}")
         if spec.trainer == "meta" and (not spec.inet or not os.path.exists(spec.inet)):
