@@ -279,15 +279,21 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
         raise ValueError(f"{n_fields} instruction fields > config.max_fields {config.max_fields}")
     n_tok, ft = config.attr_tokens, config.field_tokens
     id_dtype = np.int16 if config.vocab_size <= np.iinfo(np.int16).max else np.int32
-    matches = _Matches(tuple(obs["fields"]), n_tok, config.keep_case)
+    # fold_matches: words are embedded as written, but match the instruction's in any case (the
+    # instruction's "Share" and a button whose only word is its class "share").
+    fold = config.keep_case and config.fold_matches
+    matches = _Matches(tuple(obs["fields"]), n_tok, config.keep_case and not fold)
+    keys, values = (matches.keys, matches.values) if not fold else (
+        [tokenize(str(f[part]), True) for f in obs["fields"]] for part in ("key", "value"))
     key_tokens = np.zeros((n_fields, ft), dtype=id_dtype)
     value_tokens = np.zeros((n_fields, ft), dtype=id_dtype)
     # value_slots: a value's words are embedded as their field's slot wherever they occur, so a
     # name scores by being the instruction's, not by what its own embedding learnt (on
     # navigate-tree a seed failed every episode asking for one name of the 72, "Lucian").
-    slot = _value_slots(matches.values) if config.value_slots else {}
+    slot = _value_slots(values) if config.value_slots else {}
+    overlap_slot = {w.lower(): s for w, s in reversed(slot.items())} if fold else slot  # the first field's wins
     for f in range(n_fields):
-        for out, words in ((key_tokens, matches.keys[f]), (value_tokens, matches.values[f])):
+        for out, words in ((key_tokens, keys[f]), (value_tokens, values[f])):
             ids = vocab.ids(_slotted(words[:ft], slot), grow)
             out[f, : len(ids)] = ids
 
@@ -309,7 +315,8 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
         allowed[i] = bool(el.get("visible", 1)) and (bool(el.get("leaf", 0)) or interactive)
         typeable[i] = text_like
         attributes = [tokenize(str(el.get(name, "")), config.keep_case) for name in ATTRIBUTES]
-        value_words = tuple(attributes[ATTRIBUTES.index("value")])
+        matched = [[w.lower() for w in words] for words in attributes] if fold else attributes
+        value_words = tuple(matched[ATTRIBUTES.index("value")])
         if value_words and value_words in field_values:
             value_field[i] = field_values.index(value_words)
         elif value_words and config.value_match_within:
@@ -318,8 +325,8 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
             if words:
                 ids = vocab.ids(_slotted(words[:n_tok], slot), grow)
                 tokens[i, a, : len(ids)] = ids
-        if not matches.all_words.isdisjoint(w for words in attributes for w in words):
-            matches.add_element(i, attributes)
+        if not matches.all_words.isdisjoint(w for words in matched for w in words):
+            matches.add_element(i, matched)
     if n_el and not allowed.any():
         allowed[:] = True  # nothing qualifies (e.g. all hidden): let the agent act on anything
     typeable &= allowed
@@ -332,7 +339,7 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
         key_tokens=torch.from_numpy(key_tokens),
         value_tokens=torch.from_numpy(value_tokens),
         overlap_pos=torch.tensor(matches.ov_pos, dtype=torch.int16).reshape(-1, 2),
-        overlap_token=torch.tensor(vocab.ids(_slotted(matches.ov_tok, slot), grow), dtype=torch.int32),
+        overlap_token=torch.tensor(vocab.ids(_slotted(matches.ov_tok, overlap_slot), grow), dtype=torch.int32),
         overlap_weight=torch.tensor(matches.ov_w, dtype=torch.float32),
         shallow_pos=torch.tensor(matches.sh_pos, dtype=torch.int16).reshape(-1, 3),
         shallow_value=torch.tensor(matches.sh_val, dtype=torch.float32),

@@ -56,6 +56,8 @@ class QWebConfig:
     """With shallow, Q_shallow(s, a_D) also reads this many ReLU units max-pooled over the other elements (0: off)."""
     keep_case: bool = False
     """Words keep their case: "Okay" and "okay" are two words (False: every word lower-cased)."""
+    fold_matches: bool = False
+    """With keep_case, word matches ignore case (shallow features, overlaps, value match); embeddings and value slots keep it."""
     value_slots: bool = False
     """A value's words are embedded as their field's slot (<value 0>, ...) in instruction and page (False: as in the paper)."""
 

@@ -181,3 +181,25 @@ def test_value_slots_embed_a_named_word_as_its_field_not_as_itself() -> None:
     assert slot_a == slot_b == value_a == value_b and overlap_a == overlap_b == [slot_a]
     assert plain_a != plain_b  # without slots each name is its own word
     assert "<value 0>" in vocab.to_dict()["words"] and "<value 0>" not in plain_vocab.to_dict()["words"]
+
+
+def test_fold_matches_lets_a_word_match_in_any_case_while_slots_keep_it() -> None:
+    # Official social-media-all: the instruction says "Share", the button's only word is its class
+    # "share"; with keep_case alone no word matched. Folded, the matches see it, and the value
+    # slot still goes only to the word as written ("Okay", not "okay": click-button's two buttons).
+    cased = dataclasses.replace(CONFIG, keep_case=True, value_slots=True)
+    folded = dataclasses.replace(cased, fold_matches=True)
+    obs = buttons("Okay", ["Okay", "okay", "cancel"], 0)
+    els = [dict(e) for e in obs["elements"]]
+    els[3]["text"], els[3]["class"] = "", "share okay"
+    # (the official key is "button", which every <button>'s tag would match too)
+    obs = {**obs, "elements": tuple(els), "fields": ({"key": "target", "value": "Okay"}, {"key": "action", "value": "Share"})}
+    text = ATTRIBUTES.index("text")
+    vocab = Vocabulary(1000)
+    plain, enc = encode_observation(obs, Vocabulary(1000), cased), encode_observation(obs, vocab, folded)
+    matched = lambda e: {int(i) for i in e.shallow_pos[:, 0]}  # noqa: E731 - elements with a word match
+    assert matched(plain) == {1} and matched(enc) == {1, 2, 3}
+    assert {int(f) for el, f in enc.shallow_pos[:, :2].tolist() if el == 3} == {0, 1}  # "share" and "okay", folded
+    slot = vocab.ids(["<value 0>"], False)[0]
+    assert enc.element_tokens[1, text, 0] == slot != enc.element_tokens[2, text, 0]  # "okay" is itself
+    assert enc.value_tokens[0, 0] == slot and vocab.word(int(enc.key_tokens[1, 0])) == "action"  # embedded as written
