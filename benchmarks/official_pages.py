@@ -1,11 +1,18 @@
-"""How many elements each official page of the general sweep shows at reset, against the element cap (issue #20).
+"""What the official pages of the general sweep show at reset: their size against the element cap, and
+whether the instruction's words are on the page in the case the instruction writes them (issue #20).
 
-Usage: python benchmarks/official_page_sizes.py [TASK ...] [--episodes 20] [--cap 100] [--out results/official]
+Usage: python benchmarks/official_pages.py [TASK ...] [--episodes 20] [--cap 100] [--out results/official]
 
 Each task is reset on ``--episodes`` validation-block seeds with ``element_cap`` raised past any
-page, and the observed tree is counted (hidden elements are not observed, as in training). A page
-over ``--cap`` loses its last elements in tree order, often the Submit button appended at the end.
-Writes ``OUT/page_sizes.json`` and ``OUT/page_sizes.md``; it runs no policy and trains nothing.
+page, and the observed tree is read (hidden elements are not observed, as in training):
+- its size: a page over ``--cap`` loses its last elements in tree order, often the Submit button
+  appended at the end;
+- each word of the instruction's field values (``agent.vocab.tokenize`` keeping case) is on the
+  page as written, on the page only in another case ("Share" against a button whose only word is
+  its class ``share``), or not on the page at all. With ``model.keep_case``, the word matches of
+  the shallow encoding and the value slots see only the first.
+
+Writes ``OUT/pages.json`` and ``OUT/pages.md``; it runs no policy and trains nothing.
 """
 
 from __future__ import annotations
@@ -17,21 +24,34 @@ from pathlib import Path
 
 from official_suite import sweep_tasks  # benchmarks/official_suite.py, beside this script
 
+from agent.vocab import tokenize
 from browser_env import make_env
+from browser_env.elements import ELEMENT_ATTRIBUTES
 from trainers.evaluation.bench import machine
 from trainers.run.seeding import validation_seed
 
 LARGE = 10_000
-"""The element cap while counting: past any official page."""
+"""The element cap while reading: past any official page."""
 
 
-def page_sizes(task: str, episodes: int) -> list[int]:
-    """Elements observed at reset of ``episodes`` validation seeds of ``miniwob:TASK``."""
+def read_task(task: str, episodes: int) -> dict:
+    """Page sizes and the instruction's value words by where the page has them, over ``episodes`` resets."""
     env = make_env(f"miniwob:{task}", element_cap=LARGE)
+    sizes, words = [], {"as written": 0, "other case only": 0, "absent": 0}
     try:
-        return [len(env.reset(seed=validation_seed(i))[0]["elements"]) for i in range(episodes)]
+        for i in range(episodes):
+            obs, _ = env.reset(seed=validation_seed(i))
+            sizes.append(len(obs["elements"]))
+            page = {w for e in obs["elements"] for a in ELEMENT_ATTRIBUTES for w in tokenize(str(e.get(a, "")), True)}
+            folded = {w.lower() for w in page}
+            for f in obs["fields"]:
+                for w in tokenize(str(f["value"]), True):
+                    where = "as written" if w in page else "other case only" if w.lower() in folded else "absent"
+                    words[where] += 1
     finally:
         env.close()
+    return {"task": task, "min": min(sizes), "max": max(sizes), "mean": round(sum(sizes) / len(sizes), 1),
+            "sizes": sizes, "value_words": words}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -44,25 +64,41 @@ def main(argv: list[str] | None = None) -> int:
     tasks = [t.removeprefix("miniwob:") for t in args.tasks] or sweep_tasks()
     rows = []
     for task in tasks:
-        sizes = page_sizes(task, args.episodes)
-        rows.append({"task": task, "min": min(sizes), "max": max(sizes), "mean": round(sum(sizes) / len(sizes), 1),
-                     "over_cap": sum(s > args.cap for s in sizes), "sizes": sizes})
-        print(f"{task}: {min(sizes)}-{max(sizes)} elements, {rows[-1]['over_cap']} of {len(sizes)} over {args.cap}",
-              flush=True)
+        row = read_task(task, args.episodes)
+        row["over_cap"] = sum(s > args.cap for s in row["sizes"])
+        rows.append(row)
+        print(f"{task}: {row['min']}-{row['max']} elements, {row['over_cap']} of {args.episodes} over {args.cap}; "
+              f"value words {row['value_words']}", flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    result = {"machine": machine(), "command": " ".join(["python benchmarks/official_page_sizes.py", *sys.argv[1:]]),
+    result = {"machine": machine(), "command": " ".join(["python benchmarks/official_pages.py", *sys.argv[1:]]),
               "episodes": args.episodes, "cap": args.cap, "rows": rows}
-    (out / "page_sizes.json").write_text(json.dumps(result, indent=1) + "\n")
+    (out / "pages.json").write_text(json.dumps(result, indent=1) + "\n")
     over = [r for r in rows if r["over_cap"]]
-    lines = [f"# Official pages over the element cap of {args.cap} ({machine()})", "",
-             f"Made by `{result['command']}`: elements observed at reset of {args.episodes} validation seeds per "
-             f"task, the cap raised past any page. {len(over)} of {len(rows)} tasks have pages over {args.cap}; "
-             "such a page loses its last elements in tree order (the Submit button, often).", "",
+
+    def other_case(r: dict) -> float:
+        n = sum(r["value_words"].values())
+        return r["value_words"]["other case only"] / n if n else 0.0
+
+    cased = [r for r in rows if other_case(r) > 0]
+    lines = [f"# What the official pages show at reset ({machine()})", "",
+             f"Made by `{result['command']}`: the observed tree at reset of {args.episodes} validation seeds per "
+             "task, the element cap raised past any page.", "",
+             f"## Pages over the element cap of {args.cap}", "",
+             f"{len(over)} of {len(rows)} tasks have pages over {args.cap}; such a page loses its last elements in "
+             "tree order (the Submit button, often).", "",
              "| task | elements (min-max) | mean | episodes over the cap |", "|---|---|---:|---:|"]
     lines += [f"| {r['task']} | {r['min']}-{r['max']} | {r['mean']} | {r['over_cap']} of {args.episodes} |"
               for r in sorted(over, key=lambda r: -r["over_cap"])]
-    (out / "page_sizes.md").write_text("\n".join(lines) + "\n")
+    lines += ["", "## Instruction words the page has only in another case", "",
+              f"{len(cased)} of {len(rows)} tasks: words of the instruction's values that are on the page only in "
+              "another case. With `model.keep_case` (the general preset) the shallow encoding's word matches and "
+              "the value slots do not see them.", "",
+              "| task | value words | as written | other case only | absent |", "|---|---:|---:|---:|---:|"]
+    lines += [f"| {r['task']} | {sum(r['value_words'].values())} | {r['value_words']['as written']} | "
+              f"{r['value_words']['other case only']} | {r['value_words']['absent']} |"
+              for r in sorted(cased, key=lambda r: -other_case(r))]
+    (out / "pages.md").write_text("\n".join(lines) + "\n")
     return 0
 
 
