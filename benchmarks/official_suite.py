@@ -96,8 +96,23 @@ def _published(task: str, key: str, factor: float) -> float | None:
         return None
 
 
+NOT_REPLAYABLE = "†"
+"""The full table's mark of a task whose episode is not a function of its seed."""
+
+
+def replayable(task: str) -> bool:
+    """Whether ``miniwob:TASK``'s episode is a function of its seed (True where the miniwob package is absent)."""
+    try:
+        from browser_env.official import official_tasks
+
+        spec = official_tasks().get(f"miniwob:{task}")
+    except ImportError:
+        return True
+    return spec is None or spec.deterministic
+
+
 def table(rows: list[dict]) -> list[str]:
-    """Task | qweb | the published columns, and the mean over the tasks every column reports."""
+    """Task | qweb | the published columns, the mean over the tasks every column reports, and a note on replay."""
     head = ["task", "qweb: mean % (min-max)", "seeds", "preset", *(c[1] + " %" for c in COLUMNS), "train s per seed"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     shared, with_cc = [], []
@@ -108,7 +123,7 @@ def table(rows: list[dict]) -> list[str]:
             shared.append([100 * s["mean"], *published])
         if published[2] is not None:  # CC-Net: the goal of the sweep (issue 20) is its mean on the same tasks
             with_cc.append((100 * s["mean"], published[2]))
-        cells = [row["task"], f"{100 * s['mean']:.1f} ({100 * s['min']:.0f}-{100 * s['max']:.0f})",
+        cells = [row["task"] + ("" if replayable(row["task"]) else f" {NOT_REPLAYABLE}"), f"{100 * s['mean']:.1f} ({100 * s['min']:.0f}-{100 * s['max']:.0f})",
                  str(s["seeds"]) if s["seeds"] >= 3 else f"{s['seeds']} seed{'s' if s['seeds'] > 1 else ''} so far",
                  f"`{row['preset']}`" + (f" v{row['version']}" if row.get("version") else "") + (f" `{' '.join(row['sets'])}`" if row["sets"] else ""),
                  *("" if p is None else f"{p:.0f}" for p in published), _train_seconds(row)]
@@ -120,6 +135,10 @@ def table(rows: list[dict]) -> list[str]:
     if with_cc:
         ours, cc = (sum(col) / len(with_cc) for col in zip(*with_cc, strict=True))
         lines.append(f"| mean over the {len(with_cc)} tasks CC-Net reports | {ours:.1f} | | | | | {cc:.1f} | | |")
+    if not all(replayable(row["task"]) for row in rows):
+        lines += ["", f"{NOT_REPLAYABLE} Declared nondeterministic (`browser_env/official.py` says why for each): its "
+                  "100 test episodes are the same fixed seeds as every task's, but replaying a seed need not give the "
+                  "same episode, so a rerun of the row can differ by more than training alone."]
     return lines
 
 

@@ -82,11 +82,13 @@ def test_the_official_table_sets_each_task_beside_the_published_figures_and_mean
             {"task": "book-flight", "preset": "miniwob/qweb", "sets": ['run.task="miniwob:book-flight"'],
              "summary": {"mean": 0.5, "min": 0.5, "max": 0.5, "seeds": 1}}]
     lines = suite_py.table(rows)
-    assert lines[2].startswith("| book-flight | 50.0 (50-50) | 1 seed so far |")
+    flight = "book-flight †" if importlib.util.find_spec("miniwob") else "book-flight"  # its datepicker keeps state
+    assert lines[2].startswith(f"| {flight} | 50.0 (50-50) | 1 seed so far |")
     assert lines[2].endswith("|  |  | 87 | 87 |  |")  # CC-Net 0.87 and human 0.87; neither paper reports it
     assert lines[3] == "| click-button | 90.0 (80-100) | 3 | `miniwob/click-button/qweb` v2 | 100 | 100 | 100 | 98 | 40 |"
     assert lines[4] == "| mean over the 1 tasks every column reports | 90.0 | | | 100.0 | 100.0 | 100.0 | 98.0 | |"
     assert lines[5] == "| mean over the 2 tasks CC-Net reports | 70.0 | | | | | 93.5 | | |"  # book-flight too
+    assert (lines[7].startswith("† Declared nondeterministic") if importlib.util.find_spec("miniwob") else len(lines) == 6)
     assert {suite_py.paper_preset(t) for t in suite_py.PAPER_TASKS} <= set(suite_py.list_presets())
 
 
