@@ -58,6 +58,18 @@ def test_train_continue_evaluate_and_read(tmp_path):
     assert bad.returncode != 0 and "no such file" in bad.stderr
 
 
+def test_a_checkpoint_is_evaluated_on_the_pages_as_its_run_observed_them(tmp_path):
+    out = tmp_path / "run"
+    train_run([*SMALL, "--steps", "12", "--element-cap", "150"], out)  # official pages of 100-150 elements
+    assert evaluate_greedy(env_id("click-test"), out / "checkpoint.pt", 1, 10_000_000)["element_cap"] == 150
+    assert evaluate_greedy(env_id("click-test"), out / "checkpoint.pt", 1, 10_000_000, element_cap=40)["element_cap"] == 40
+    for given, observed in (([], 150), (["--element-cap", "60"], 60)):
+        cli = subprocess.run([sys.executable, "-m", "trainers.cli.main", "eval", "--task", "click-test", "--policy",
+                              str(out / "checkpoint.pt"), "--episodes", "1", "--json", *given],
+                             capture_output=True, text=True, timeout=300)
+        assert cli.returncode == 0 and json.loads(cli.stdout)["element_cap"] == observed, cli.stderr
+
+
 def test_a_failing_run_raises(tmp_path):
     with pytest.raises(TrainingFailed):
         train_run(["--task", "no-such-task", "--steps", "10", "--no-progress"], tmp_path / "run")

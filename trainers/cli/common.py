@@ -43,6 +43,14 @@ def make_policy(spec: str, avoid_loops: bool = False) -> Policy:
     return make_checkpoint_policy(path, avoid_loops=avoid_loops)
 
 
+CAP_HELP = "most DOM elements observed (default: as the checkpoint's run observed them; 100 for oracle and random)"
+
+
+def element_cap_for(policy: Policy, cap: int | None) -> int:
+    """``--element-cap`` where given, else the checkpoint's own (``run.element_cap`` of its run), else 100."""
+    return cap if cap is not None else int(getattr(policy, "element_cap", 100))
+
+
 def add_task_arguments(p: argparse.ArgumentParser) -> None:
     """--task, or --form with --spec: what to run."""
     p.add_argument("--task", help="task id (see `qweb tasks`)")

@@ -10,7 +10,7 @@ from collections.abc import Callable
 from tqdm import tqdm
 
 from trainers.cli.arg_types import element_cap, episode_seed, num_envs, positive_int, probability
-from trainers.cli.common import add_task_arguments, make_env, make_policy
+from trainers.cli.common import CAP_HELP, add_task_arguments, element_cap_for, make_env, make_policy
 from trainers.evaluation.policy import GreedyPolicy
 from trainers.evaluation.rollout import run_episodes
 from trainers.run.seeding import TEST_SEED_BASE
@@ -46,7 +46,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=episode_seed, default=TEST_SEED_BASE,
                    help=f"episode i uses seed SEED+i (default: {TEST_SEED_BASE}, the test block, which no training "
                    "or validation episode uses)")
-    p.add_argument("--element-cap", type=element_cap, default=100, help="most DOM elements observed (default: 100)")
+    p.add_argument("--element-cap", type=element_cap, default=None, help=CAP_HELP)
     p.add_argument("--warm-start-p", type=probability, default=0.0, metavar="P",
                    help="start each episode warm-started: the oracle pre-solves each goal item with probability P "
                    "(the warm-start curriculum); success is also given by the share held at reset")
@@ -80,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
     if args.num_envs > 1 and not isinstance(policy, GreedyPolicy):
         raise ValueError(f"--num-envs {args.num_envs} takes a checkpoint policy; {args.policy} acts page by page "
                          "(leave --num-envs at 1)")
+    args.element_cap = element_cap_for(policy, args.element_cap)  # the batched pages observe the same
     env = make_env(args.task, args.form, args.spec, element_cap=args.element_cap)
     try:
         if args.warm_start_p:
@@ -98,6 +99,7 @@ def run(args: argparse.Namespace) -> int:
         env.close()
     if args.policy not in ("oracle", "random"):
         result["policy"] = str(args.policy)
+    result["element_cap"] = args.element_cap
     if args.warm_start_p:
         result["warm_start_p"] = args.warm_start_p
         rows = result["per_episode"]

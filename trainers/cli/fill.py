@@ -14,7 +14,7 @@ import json
 from pathlib import Path
 
 from trainers.cli.arg_types import element_cap, episode_seed, int_in
-from trainers.cli.common import make_policy
+from trainers.cli.common import CAP_HELP, element_cap_for, make_policy
 from trainers.run.out_folder import claim_out_folder
 
 HELP = "fill a page with no goal spec: --field KEY=VALUE, ends at the submit click"
@@ -43,7 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--overwrite", action="store_true",
                         help="replace the fill already in --out (only files qweb wrote there are deleted)")
     parser.add_argument("--seed", type=episode_seed, default=0, help="episode seed (default: 0)")
-    parser.add_argument("--element-cap", type=element_cap, default=100, help="most DOM elements observed (default: 100)")
+    parser.add_argument("--element-cap", type=element_cap, default=None, help=CAP_HELP)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     task = fill_task(args.form, args.fields, args.submit, args.max_steps)  # refused before the folder is touched
     policy = make_policy(args.policy, args.avoid_loops)
     with claim_out_folder(args.out, "fill", overwrite=args.overwrite) as out:
-        env = WebEnv(task, element_cap=args.element_cap)
+        env = WebEnv(task, element_cap=element_cap_for(policy, args.element_cap))
         try:
             result = record(env, policy, 1, out, seed=args.seed)[0]
         finally:

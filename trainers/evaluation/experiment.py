@@ -55,7 +55,8 @@ def evaluate_greedy(env_id: str, checkpoint: str | Path, episodes: int, seed: in
         seed: the first episode's seed (then seed + 1, ...).
         avoid_loops: never repeat an action in a page state (``qweb eval --avoid-loops``).
         per_episode: keep the per-episode rows (dropped by default).
-        **env_kwargs: more ``gymnasium.make`` arguments (the meta env's ``inet``).
+        **env_kwargs: more ``gymnasium.make`` arguments (the meta env's ``inet``); without
+            ``element_cap``, the pages are observed as the checkpoint's run observed them.
     """
     import gymnasium
 
@@ -63,9 +64,10 @@ def evaluate_greedy(env_id: str, checkpoint: str | Path, episodes: int, seed: in
     from trainers.evaluation.policy import make_checkpoint_policy
     from trainers.evaluation.rollout import run_episodes
 
-    env = gymnasium.make(env_id, **env_kwargs)
+    policy = make_checkpoint_policy(checkpoint, avoid_loops=avoid_loops)
+    env = gymnasium.make(env_id, **{"element_cap": policy.element_cap, **env_kwargs})
     try:
-        result = run_episodes(env, make_checkpoint_policy(checkpoint, avoid_loops=avoid_loops), episodes, seed)
+        result = {**run_episodes(env, policy, episodes, seed), "element_cap": env.unwrapped.element_cap}
     finally:
         env.close()
     return result if per_episode else {k: v for k, v in result.items() if k != "per_episode"}

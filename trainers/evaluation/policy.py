@@ -43,6 +43,7 @@ class GreedyPolicy:
         avoid_noops: skip actions that left the page unchanged in the same state earlier in
             the episode (``agent.NoopMemory``; composite greedy only).
         avoid_loops: skip every action already taken in the same state this episode.
+        element_cap: most DOM elements its training observed (the default of its evaluations).
     """
 
     def __init__(
@@ -55,6 +56,7 @@ class GreedyPolicy:
         greedy: str = "composite",
         avoid_noops: bool = False,
         avoid_loops: bool = False,
+        element_cap: int = 100,
     ) -> None:
         """Wrap the network."""
         if greedy not in ("composite", "hierarchical"):
@@ -64,6 +66,7 @@ class GreedyPolicy:
         self.config = config
         self.name = name
         self.task = task
+        self.element_cap = int(element_cap)
         self.greedy = greedy
         self.noops = NoopMemory(loops=avoid_loops) if avoid_noops or avoid_loops else None
 
@@ -139,4 +142,4 @@ def make_checkpoint_policy(path: str | os.PathLike, avoid_loops: bool = False) -
     loaded = load_policy(path)
     return GreedyPolicy(loaded.model, loaded.vocab, loaded.config, name=str(path), task=loaded.task,
                         greedy=loaded.greedy, avoid_noops=loaded.avoid_noops,
-                        avoid_loops=loaded.avoid_loops or avoid_loops)
+                        avoid_loops=loaded.avoid_loops or avoid_loops, element_cap=loaded.element_cap)

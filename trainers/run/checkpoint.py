@@ -270,6 +270,8 @@ class LoadedPolicy:
     """Whether it acted without repeating no-ops (``DQNConfig.avoid_noops``)."""
     avoid_loops: bool = False
     """Whether it acted without repeating any action in a state (``DQNConfig.avoid_loops``)."""
+    element_cap: int = 100
+    """Most DOM elements its run observed (``run.element_cap``): what it is evaluated on by default."""
 
 
 def load_policy(path: str | os.PathLike) -> LoadedPolicy:
@@ -314,4 +316,5 @@ def load_policy(path: str | os.PathLike) -> LoadedPolicy:
     dqn = ckpt.configs.get("dqn", {})
     greedy = str(dqn.get("greedy", "composite"))
     return LoadedPolicy(model=model, vocab=vocab, config=config, task=ckpt.task, counters=ckpt.counters, greedy=greedy,
-                        avoid_noops=bool(dqn.get("avoid_noops", False)), avoid_loops=bool(dqn.get("avoid_loops", False)))
+                        avoid_noops=bool(dqn.get("avoid_noops", False)), avoid_loops=bool(dqn.get("avoid_loops", False)),
+                        element_cap=int((ckpt.extra.get("run") or {}).get("element_cap") or 100))
