@@ -123,9 +123,11 @@ def table(rows: list[dict]) -> list[str]:
             shared.append([100 * s["mean"], *published])
         if published[2] is not None:  # CC-Net: the goal of the sweep (issue 20) is its mean on the same tasks
             with_cc.append((100 * s["mean"], published[2]))
-        cells = [row["task"] + ("" if replayable(row["task"]) else f" {NOT_REPLAYABLE}"), f"{100 * s['mean']:.1f} ({100 * s['min']:.0f}-{100 * s['max']:.0f})",
-                 str(s["seeds"]) if s["seeds"] >= 3 else f"{s['seeds']} seed{'s' if s['seeds'] > 1 else ''} so far",
-                 f"`{row['preset']}`" + (f" v{row['version']}" if row.get("version") else "") + (f" `{' '.join(row['sets'])}`" if row["sets"] else ""),
+        name = row["task"] + ("" if replayable(row["task"]) else f" {NOT_REPLAYABLE}")
+        preset = (f"`{row['preset']}`" + (f" v{row['version']}" if row.get("version") else "")
+                  + (f" `{' '.join(row['sets'])}`" if row["sets"] else ""))
+        cells = [name, f"{100 * s['mean']:.1f} ({100 * s['min']:.0f}-{100 * s['max']:.0f})",
+                 str(s["seeds"]) if s["seeds"] >= 3 else f"{s['seeds']} seed{'s' if s['seeds'] > 1 else ''} so far", preset,
                  *("" if p is None else f"{p:.0f}" for p in published), _train_seconds(row)]
         lines.append("| " + " | ".join(cells) + " |")
     if shared:

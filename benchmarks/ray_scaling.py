@@ -56,7 +56,7 @@ def _instrument() -> None:
 def measure(name: str, preset: str, steps: int, out: Path) -> dict:
     spec = fresh_spec(preset=preset, steps=steps, seed=0, sets=("dqn.eval_interval=0", "dqn.checkpoint_interval=0"))
     c = spec.configs
-    kwargs = dict(total_steps=spec.steps, out_dir=out, progress=False, env_kwargs={"element_cap": spec.element_cap},
+    kwargs = dict(total_steps=spec.steps, out_dir=out, progress=False, env_kwargs=spec.env_kwargs(),
                   run_info=spec.run_info())
     TICKS.clear()
     UPDATES.clear()

@@ -63,7 +63,7 @@ def collect_replay(spec: Any, steps: int, seed: int = 0) -> Any:
     vocab = Vocabulary(max_size=model.vocab_size, min_count=model.min_word_count)
     rb = ReplayBuffer(dqn.buffer_size, seed=dqn.seed)
     rng, policy = np.random.default_rng(seed), RandomPolicy()
-    env = gymnasium.make(env_id(spec.task), element_cap=spec.element_cap)
+    env = gymnasium.make(env_id(spec.task), **spec.env_kwargs())
     done_steps, episode = 0, 0
     try:
         while done_steps < steps:

@@ -12,6 +12,9 @@ from typing import Any
 ELEMENT_ATTRIBUTES = ("tag", "text", "value", "id", "class", "name", "type", "placeholder", "aria_label")
 """The text attributes of an element dict, in this order (the agent embeds them by index)."""
 
+LABEL_NAMES = ("off", "labels", "nearby")
+"""The ways of reading a form control's name into ``aria_label`` (``WebEnv(label_names=...)``)."""
+
 ELEMENT_ROW_FLAGS = ("checked", "selected", "focused", "visible", "leaf")
 """The 0/1 columns of an element row (the driver's answers), after its text attributes."""
 

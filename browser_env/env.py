@@ -12,6 +12,7 @@ import gymnasium as gym
 import numpy as np
 
 from browser_env.actions import ActionKind, WebAction, action_dict, action_row
+from browser_env.elements import LABEL_NAMES
 from browser_env.rewards import FAILURE_REWARD, potential_reward, task_reward
 from browser_env.session import BrowserCrashedError, PageScriptError, PageTimeoutError
 from browser_env.spaces import action_space, elements_from_rows, observation_space
@@ -26,6 +27,19 @@ logger = logging.getLogger(__name__)
 
 class GoalOutsideTreeError(RuntimeError):
     """The oracle's next target is an element the capped observation does not show."""
+
+
+def label_names_mode(task: TaskSpec, label_names: str | None) -> str:
+    """The ``label_names`` an environment of ``task`` reads with: the given one, else the task's.
+
+    Raises:
+        ValueError: a value outside ``LABEL_NAMES``.
+    """
+    if label_names is None:
+        return "labels" if task.label_names else "off"
+    if label_names not in LABEL_NAMES:
+        raise ValueError(f"label_names must be one of {', '.join(LABEL_NAMES)}, not {label_names!r}")
+    return label_names
 
 
 class WebEnv(gym.Env):
@@ -74,7 +88,12 @@ class WebEnv(gym.Env):
     the page again.
 
     ## Arguments
-    ``gymnasium.make("qweb/click-button-v0", element_cap=100, dense_reward=False)``
+    ``gymnasium.make("qweb/click-button-v0", element_cap=100, dense_reward=False)``.
+    ``label_names``: how a form control's ``aria_label`` is read (``LABEL_NAMES``): ``"off"``
+    (its ``aria-label`` or ``title``), ``"labels"`` (its accessible name: ``aria-labelledby``,
+    ``aria-label``, its ``<label>``s, ``title``) or ``"nearby"`` (that, and a box with none takes
+    the words beside it: the text of the smallest element around it that holds no other
+    control); None takes the task's (``"labels"`` where ``TaskSpec.label_names``, else ``"off"``).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
@@ -89,6 +108,7 @@ class WebEnv(gym.Env):
         max_steps: int | None = None,
         render_mode: str | None = None,
         call_timeout: float = 20.0,
+        label_names: str | None = None,
     ) -> None:
         """Create the environment; the browser starts on the first reset."""
         self.task = get_task(task) if isinstance(task, str) else task
@@ -99,7 +119,9 @@ class WebEnv(gym.Env):
         self.dense_reward = dense_reward
         self.gamma = gamma
         self.max_steps = int(max_steps or self.task.max_steps)
-        self._opts = {"cap": self.element_cap, "step_ms": step_ms, "label_names": self.task.label_names}
+        self.label_names = label_names_mode(self.task, label_names)
+        self._opts = {"cap": self.element_cap, "step_ms": step_ms, "label_names": self.label_names != "off",
+                      "nearby_labels": self.label_names == "nearby"}
         self.observation_space = observation_space(self.element_cap)
         self.action_space = action_space(self.element_cap, self.task.max_fields)
         self._task_page = TaskPage(self.task, call_timeout)

@@ -94,7 +94,41 @@ def _label_text(el) -> str:  # noqa: ANN001 - js/extract.js's labelText: the con
     return "".join(parts)
 
 
-def _accessible_name(el) -> str:  # noqa: ANN001 - js/extract.js's accessibleName, from markup
+_NEARBY = {"input", "select", "textarea"}
+_NOT_NAMED_NEARBY = {"hidden", "submit", "button", "reset", "image"}
+_CONTROLS = {"input", "select", "textarea", "button"}
+_NEARBY_UP = 3
+
+
+def _controls_in(el, most: int) -> int:  # noqa: ANN001 - js/extract.js's controlsIn
+    n = 0
+    for c in el:
+        if n > most:
+            break
+        if not isinstance(c.tag, str):
+            continue
+        if c.tag in _CONTROLS:
+            n += not (c.tag == "input" and (c.get("type") or "").lower() == "hidden")
+        elif c.tag not in SKIP:
+            n += _controls_in(c, most - n)
+    return n
+
+
+def _nearby_text(el, root) -> str:  # noqa: ANN001 - js/extract.js's nearbyText
+    p = el.getparent()
+    for _ in range(_NEARBY_UP):
+        if p is None or p is root or p.tag == "body":
+            break
+        if _controls_in(p, 1) > 1:
+            return ""
+        text = _label_text(p)
+        if text.strip():
+            return text
+        p = p.getparent()
+    return ""
+
+
+def _accessible_name(el, root=None, nearby: bool = False) -> str:  # noqa: ANN001 - js/extract.js's accessibleName
     mark = el.get("data-qweb-name")
     if mark is not None:
         return mark
@@ -112,7 +146,10 @@ def _accessible_name(el) -> str:  # noqa: ANN001 - js/extract.js's accessibleNam
         text = "".join(f" {_label_text(lab)}" for lab in labels)
         if text.strip():
             return text
-    return el.get("title") or ""
+    if el.get("title"):
+        return el.get("title")
+    named_nearby = el.tag in _NEARBY and not (el.tag == "input" and (el.get("type") or "text").lower() in _NOT_NAMED_NEARBY)
+    return _nearby_text(el, root) if nearby and named_nearby else ""
 
 
 if set(_READERS) != set(ELEMENT_ATTRIBUTES):
@@ -120,12 +157,14 @@ if set(_READERS) != set(ELEMENT_ATTRIBUTES):
 
 
 def extract_static(html: str, cap: int = 100, include_hidden: bool = False, text_length: int = 120,
-                   label_names: bool = False) -> dict:
+                   label_names: bool = False, nearby_labels: bool = False) -> dict:
     """Build the element tree from HTML, as the live extractor does.
 
     ``label_names``: read each control's accessible name into ``aria_label``, as the live
     extractor does for a task whose ``TaskSpec.label_names`` is set; a snapshot of such a page
-    carries the live names, which are read whatever ``label_names`` says.
+    carries the live names, which are read whatever ``label_names`` says. ``nearby_labels``
+    (with ``label_names``): a control with no name takes the words beside it, as the live
+    extractor does for ``WebEnv(label_names="nearby")``.
 
     Returns:
         ``{"elements": [...], "dropped": int, "hidden": int, "total": int, "cap": int}``
@@ -162,7 +201,7 @@ def extract_static(html: str, cap: int = 100, include_hidden: bool = False, text
         node = {"ref": ref_of(el), "parent": parent, "depth": depth}
         node.update((name, _READERS[name](el)) for name in ELEMENT_ATTRIBUTES)
         if label_names or el.get("data-qweb-name") is not None:
-            node["aria_label"] = _clean(_accessible_name(el), 200)
+            node["aria_label"] = _clean(_accessible_name(el, root, label_names and nearby_labels), 200)
         node.update(
             checked=_flag(el, "checked", "checked"), selected=_flag(el, "selected", "selected"),
             focused=_flag(el, "focused"), visible=vis, acted=_flag(el, "acted"), bbox=bbox, leaf=True,

@@ -37,8 +37,10 @@
   // order, shortened): the text of the elements its aria-labelledby names, else its aria-label,
   // else the text of its <label>s (label for=, or one wrapping it; the controls inside left out),
   // else its title. Read for the tasks that ask (opts.label_names: the form pages), where a field
-  // is named by a label beside it as often as by words on the box itself.
+  // is named by a label beside it as often as by words on the box itself. With opts.nearby_labels,
+  // a control that still has no name takes the words a user reads beside it (nearbyText).
   let labelNames = false;
+  let nearbyLabels = false;
   const LABEL_SKIP = lookup(['INPUT', 'SELECT', 'TEXTAREA', 'BUTTON', 'SCRIPT', 'STYLE']);
   function labelText(node) {
     let s = '';
@@ -72,7 +74,39 @@
       for (let i = 0; i < labels.length; i++) s += ' ' + labelText(labels[i]);
       if (strTrim(s)) return s;
     }
-    return getAttr(el, 'title') || '';
+    const title = getAttr(el, 'title');
+    if (title) return title;
+    return nearbyLabels && NEARBY[el.tagName] === true && !(el.tagName === 'INPUT' && NOT_NAMED_NEARBY[strLower(toStr(el.type))] === true)
+      ? nearbyText(el) : '';
+  }
+
+  // The words beside a control that names nothing itself: the text of the smallest element around
+  // it that holds no other control, at most NEARBY_UP levels up and below the task area (a table
+  // row's header cell, a field's label div before or after the box). None when the first element
+  // around it with text also holds another control: then the words are not this box's alone.
+  const NEARBY = lookup(['INPUT', 'SELECT', 'TEXTAREA']);
+  const NOT_NAMED_NEARBY = lookup(['hidden', 'submit', 'button', 'reset', 'image']);
+  const CONTROL_TAGS = lookup(['INPUT', 'SELECT', 'TEXTAREA', 'BUTTON']);
+  const NEARBY_UP = 3;
+  function controlsIn(node, most) {
+    let n = 0;
+    const kids = node.children;
+    for (let i = 0; i < kids.length && n <= most; i++) {
+      const c = kids[i];
+      if (CONTROL_TAGS[c.tagName] === true) { if (!(c.tagName === 'INPUT' && strLower(toStr(c.type)) === 'hidden')) n++; }
+      else if (SKIP[c.tagName] !== true) n += controlsIn(c, most - n);
+    }
+    return n;
+  }
+  function nearbyText(el) {
+    const root = rootElement();
+    let p = el.parentElement;
+    for (let up = 0; up < NEARBY_UP && p !== null && p !== root && p !== document.body; up++, p = p.parentElement) {
+      if (controlsIn(p, 1) > 1) return '';
+      const s = labelText(p);
+      if (strTrim(s)) return s;
+    }
+    return '';
   }
 
   function rootElement() { return getById(document, 'area') || document.body; }
@@ -157,6 +191,7 @@
     const includeHidden = Boolean(opts.include_hidden);
     const textLen = opts.text_length || 120;
     labelNames = opts.label_names === true;
+    nearbyLabels = labelNames && opts.nearby_labels === true;
     const rows = [];
     const actedRows = [];
     const els = [];

@@ -142,3 +142,45 @@ def test_softmax_follows_q_and_is_reproducible() -> None:
 def test_bad_mode_refused() -> None:
     with pytest.raises(ValueError):
         select_actions(hand_q(), "argmax")
+
+
+def movie_search() -> dict:
+    """Three boxes named only by the words beside them (``label_names="nearby"``), and a Search button."""
+    from qweb_obs import element, observation
+
+    els = [element(0, tag="div", leaf=0, id="area")]
+    for i, label in enumerate(["Director Name", "Released Date", "Movie Genre"]):
+        els.append(element(2 * i + 1, 0, 1, tag="div", text=label, class_="label"))
+        els.append(element(2 * i + 2, 0, 1, tag="input", type="text", aria_label=label))
+    els.append(element(7, 0, 1, tag="button", text="Search"))
+    return observation([("genre", "drama"), ("director", "Lee"), ("year", "1999")], els)
+
+
+def test_exploring_by_matches_types_a_field_into_the_box_named_like_it_far_more_often_than_uniform() -> None:
+    from agent import QWeb, QWebConfig, Vocabulary, collate, encode_observation
+    from trainers.dqn.learner import behaviour_actions
+    from trainers.run.config import DQNConfig
+
+    torch.manual_seed(0)
+    config = QWebConfig(vocab_size=1000, shallow=True)
+    obs = movie_search()
+    batch = collate([encode_observation(obs, Vocabulary(1000), config)] * 4)
+    with torch.no_grad():
+        q = QWeb(config)(batch)
+    director_box, genre_box = 2, 6  # "Director Name" -> field 1, "Movie Genre" -> field 0
+
+    def shares(explore_matches: float) -> tuple[float, float]:
+        gen = torch.Generator().manual_seed(1)
+        dqn = DQNConfig(explore_matches=explore_matches)
+        rows = torch.cat([behaviour_actions(q, dqn, 1.0, gen, batch) for _ in range(500)])  # every row explores
+        right = ((rows[:, 0] == director_box) & (rows[:, 1] == 1) & (rows[:, 2] == 1)) | (
+            (rows[:, 0] == genre_box) & (rows[:, 1] == 1) & (rows[:, 2] == 0))
+        allowed = q.element_mask[0][rows[:, 0]] & q.kind_mask[0][rows[:, 0], rows[:, 1]]
+        return float(right.float().mean()), float(allowed.float().mean())
+
+    uniform, uniform_allowed = shares(0.0)
+    matched, matched_allowed = shares(10.0)
+    assert uniform_allowed == matched_allowed == 1.0  # both draw allowed actions only
+    assert uniform < 0.06 and matched > 4 * uniform, (uniform, matched)
+    with pytest.raises(ValueError, match="needs the observation batch"):
+        behaviour_actions(q, DQNConfig(explore_matches=1.0), 1.0, torch.Generator())

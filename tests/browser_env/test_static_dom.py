@@ -111,3 +111,50 @@ def test_the_bundled_clones_and_official_pages_keep_aria_label_or_title_only():
     finally:
         env.close()
     assert [e["aria_label"] for e in obs["elements"] if e["tag"] == "input"] == ["", ""]
+
+
+# Boxes that name nothing themselves, laid out as forms lay them out: a label cell, a label div
+# after the box, a field div, and two boxes under one caption (the caption names neither).
+NEARBY = """<html><body><div id="area">
+<table><tr><th>Director</th><td><input id="d"></td></tr><tr><th>Year</th><td><input id="y"></td></tr></table>
+<div class="entry"><input id="g"><div class="label">Movie <i>genre</i></div></div>
+<div class="field"><div class="label">Released</div><div class="box"><select id="r"><option>1990</option></select></div></div>
+<div><span>From / to</span><input id="f"><input id="t"></div>
+<div><label for="n">Name</label><input id="n"><span>not this</span></div>
+<div><input id="hb" type="hidden"><input id="s" type="submit" value="Go"><span>Send</span></div>
+</div></body></html>"""
+NEARBY_NAMES = {"d": "Director", "y": "Year", "g": "Movie genre", "r": "Released", "f": "", "t": "", "n": "Name",
+                "s": ""}
+
+
+def test_nearby_labels_name_a_box_by_the_words_beside_it_live_and_static_alike(tmp_path):
+    static = {e["id"]: e["aria_label"] for e in extract_static(NEARBY, label_names=True, nearby_labels=True)["elements"]}
+    assert {k: static[k] for k in NEARBY_NAMES} == NEARBY_NAMES
+    labels_only = {e["id"]: e["aria_label"] for e in extract_static(NEARBY, label_names=True)["elements"]}
+    assert {k for k in NEARBY_NAMES if labels_only[k]} == {"n"}
+    page, spec = tmp_path / "nearby.html", tmp_path / "nearby.json"
+    page.write_text(NEARBY)
+    spec.write_text('{"name": "nearby", "submit": "#s", "instructions": [{"fields": [["director", "Lee"]]}], '
+                    '"goal": [{"selector": "#d", "check": "value", "field": "director"}]}')
+    for mode, want in (("nearby", NEARBY_NAMES), ("labels", {k: labels_only[k] for k in NEARBY_NAMES})):
+        env = WebEnv(form_task(page, spec), label_names=mode)
+        try:
+            obs, _ = env.reset(seed=0)
+        finally:
+            env.close()
+        assert {e["id"]: e["aria_label"] for e in obs["elements"] if e["id"] in want} == want, mode
+    with pytest.raises(ValueError, match="label_names must be one of off, labels, nearby"):
+        WebEnv(form_task(page, spec), label_names="beside")
+
+
+def test_an_official_page_reads_nearby_labels_only_when_asked():
+    pytest.importorskip("miniwob")
+    names = {}
+    for mode in (None, "nearby"):
+        env = browser_env.make_env("miniwob:multi-layouts", label_names=mode).unwrapped
+        try:
+            obs, _ = env.reset(seed=0)  # a table: each box's header cell names it
+        finally:
+            env.close()
+        names[mode] = sorted(e["aria_label"] for e in obs["elements"] if e["tag"] == "input")
+    assert names == {None: ["", "", ""], "nearby": ["Director", "Genre", "Year"]}

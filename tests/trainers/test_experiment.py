@@ -70,6 +70,21 @@ def test_a_checkpoint_is_evaluated_on_the_pages_as_its_run_observed_them(tmp_pat
         assert cli.returncode == 0 and json.loads(cli.stdout)["element_cap"] == observed, cli.stderr
 
 
+def test_a_run_reading_nearby_labels_is_trained_resumed_and_evaluated_so(tmp_path):
+    out = tmp_path / "run"
+    train_run([*SMALL, "--steps", "12", "--set", 'run.label_names="nearby"'], out)
+    train_run([*SMALL, "--steps", "20"], out)  # resumes from its own config
+    run = json.loads((out / "summary.json").read_text())
+    assert run["global_step"] == 20
+    assert evaluate_greedy(env_id("click-test"), out / "checkpoint.pt", 1, 10_000_000)["label_names"] == "nearby"
+    cli = subprocess.run([sys.executable, "-m", "trainers.cli.main", "eval", "--task", "click-test", "--policy",
+                          str(out / "checkpoint.pt"), "--episodes", "1", "--json"], capture_output=True, text=True, timeout=300)
+    assert cli.returncode == 0 and json.loads(cli.stdout)["label_names"] == "nearby", cli.stderr
+    plain = tmp_path / "plain"
+    train_run([*SMALL, "--steps", "12"], plain)  # the task's own: a bundled page reads aria-label or title only
+    assert evaluate_greedy(env_id("click-test"), plain / "checkpoint.pt", 1, 10_000_000)["label_names"] == "off"
+
+
 def test_a_failing_run_raises(tmp_path):
     with pytest.raises(TrainingFailed):
         train_run(["--task", "no-such-task", "--steps", "10", "--no-progress"], tmp_path / "run")

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import NoReturn
 
-from trainers.evaluation.policy import make_checkpoint_policy
+from trainers.evaluation.policy import GreedyPolicy, make_checkpoint_policy
 from trainers.evaluation.rollout import OraclePolicy, Policy, RandomPolicy
 
 
@@ -46,9 +46,15 @@ def make_policy(spec: str, avoid_loops: bool = False) -> Policy:
 CAP_HELP = "most DOM elements observed (default: as the checkpoint's run observed them; 100 for oracle and random)"
 
 
-def element_cap_for(policy: Policy, cap: int | None) -> int:
-    """``--element-cap`` where given, else the checkpoint's own (``run.element_cap`` of its run), else 100."""
-    return cap if cap is not None else int(getattr(policy, "element_cap", 100))
+def page_kwargs_for(policy: Policy, cap: int | None) -> dict[str, object]:
+    """The env arguments a policy's pages are made with (``--element-cap`` overrides the cap).
+
+    A checkpoint's pages are observed as its run observed them (``run.element_cap``,
+    ``run.label_names``); other policies' at 100 elements.
+    """
+    if isinstance(policy, GreedyPolicy):
+        return policy.page_kwargs(cap)
+    return {"element_cap": cap if cap is not None else 100}
 
 
 def add_task_arguments(p: argparse.ArgumentParser) -> None:

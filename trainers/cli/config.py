@@ -29,6 +29,8 @@ def run(args: argparse.Namespace) -> int:
     print("# every key can be changed with qweb train --set TABLE.KEY=VALUE")
     print(f"\n[run]\ntask = {json.dumps(spec.task)}\nsteps = {spec.steps}\ntrainer = {json.dumps(spec.trainer)}")
     print(f"element_cap = {spec.element_cap}")
+    if spec.label_names is not None:
+        print(f"label_names = {json.dumps(spec.label_names)}")
     if spec.init_from:
         print(f"init_from = {json.dumps(spec.init_from)}")
     for table, cfg in spec.configs.items():

@@ -10,7 +10,7 @@ from collections.abc import Callable
 from tqdm import tqdm
 
 from trainers.cli.arg_types import element_cap, episode_seed, num_envs, positive_int, probability
-from trainers.cli.common import CAP_HELP, add_task_arguments, element_cap_for, make_env, make_policy
+from trainers.cli.common import CAP_HELP, add_task_arguments, make_env, make_policy, page_kwargs_for
 from trainers.evaluation.policy import GreedyPolicy
 from trainers.evaluation.rollout import run_episodes
 from trainers.run.seeding import TEST_SEED_BASE
@@ -66,7 +66,7 @@ def _evaluate(env, policy, args: argparse.Namespace, tick: Callable[[dict], None
     from trainers.evaluation.batched import run_episodes_batched
 
     task = env.unwrapped.task
-    pages = VectorEnvs(WebVectorEnv(task, args.num_envs, element_cap=args.element_cap))
+    pages = VectorEnvs(WebVectorEnv(task, args.num_envs, **args.page_kwargs))
     try:
         return run_episodes_batched(pages, policy, args.episodes, args.seed, task.name, on_episode=tick,
                                     reset_options=warm)
@@ -80,8 +80,8 @@ def run(args: argparse.Namespace) -> int:
     if args.num_envs > 1 and not isinstance(policy, GreedyPolicy):
         raise ValueError(f"--num-envs {args.num_envs} takes a checkpoint policy; {args.policy} acts page by page "
                          "(leave --num-envs at 1)")
-    args.element_cap = element_cap_for(policy, args.element_cap)  # the batched pages observe the same
-    env = make_env(args.task, args.form, args.spec, element_cap=args.element_cap)
+    args.page_kwargs = page_kwargs_for(policy, args.element_cap)  # the batched pages observe the same
+    env = make_env(args.task, args.form, args.spec, **args.page_kwargs)
     try:
         if args.warm_start_p:
             _check_warm_start(env, args.seed)
@@ -99,7 +99,8 @@ def run(args: argparse.Namespace) -> int:
         env.close()
     if args.policy not in ("oracle", "random"):
         result["policy"] = str(args.policy)
-    result["element_cap"] = args.element_cap
+    result["element_cap"] = env.unwrapped.element_cap
+    result["label_names"] = env.unwrapped.label_names
     if args.warm_start_p:
         result["warm_start_p"] = args.warm_start_p
         rows = result["per_episode"]

@@ -14,7 +14,7 @@ import json
 from pathlib import Path
 
 from trainers.cli.arg_types import element_cap, episode_seed, int_in
-from trainers.cli.common import CAP_HELP, element_cap_for, make_policy
+from trainers.cli.common import CAP_HELP, make_policy, page_kwargs_for
 from trainers.run.out_folder import claim_out_folder
 
 HELP = "fill a page with no goal spec: --field KEY=VALUE, ends at the submit click"
@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     task = fill_task(args.form, args.fields, args.submit, args.max_steps)  # refused before the folder is touched
     policy = make_policy(args.policy, args.avoid_loops)
     with claim_out_folder(args.out, "fill", overwrite=args.overwrite) as out:
-        env = WebEnv(task, element_cap=element_cap_for(policy, args.element_cap))
+        env = WebEnv(task, **page_kwargs_for(policy, args.element_cap))
         try:
             result = record(env, policy, 1, out, seed=args.seed)[0]
         finally:

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from trainers.cli.arg_types import element_cap, episode_seed, int_in
-from trainers.cli.common import CAP_HELP, add_task_arguments, element_cap_for, make_env, make_policy
+from trainers.cli.common import CAP_HELP, add_task_arguments, make_env, make_policy, page_kwargs_for
 from trainers.evaluation.policy import GreedyPolicy
 from trainers.run.out_folder import claim_out_folder
 
@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
         get_task(args.task)
     policy = make_policy(args.policy, args.avoid_loops)
     with claim_out_folder(args.out, "record", overwrite=args.overwrite) as out:
-        env = make_env(args.task, args.form, args.spec, element_cap=element_cap_for(policy, args.element_cap))
+        env = make_env(args.task, args.form, args.spec, **page_kwargs_for(policy, args.element_cap))
         name = env.unwrapped.task.name
         try:
             results = record(env, policy, args.episodes, out, seed=args.seed)

@@ -134,11 +134,12 @@ class RolloutWorker:
         taken = 0
         while taken < steps:
             with self.timers.time("act"), torch.no_grad():
-                q = self.model(collate([self._acting_encoding(i) for i in range(envs.num_envs)]))
+                batch = collate([self._acting_encoding(i) for i in range(envs.num_envs)])
+                q = self.model(batch)
                 for i, ep in enumerate(episodes):
                     if ep.noops is not None:
                         q = ep.noops.exclude(q, ep.key, row=i)
-                rows = behaviour_actions(q, self.dqn, self.eps, self.gen)  # (M, 3)
+                rows = behaviour_actions(q, self.dqn, self.eps, self.gen, batch)  # (M, 3)
             with self.timers.time("env"):
                 results = envs.step([action_dict(row) for row in rows])
             for i, (row, result) in enumerate(zip(rows, results, strict=True)):

@@ -13,6 +13,7 @@ import torch
 import torch.nn.functional as F
 
 from agent import (
+    ObsBatch,
     QOutput,
     QWeb,
     best_composite_actions,
@@ -152,23 +153,61 @@ class Learner:
         self.optimizer.load_state_dict(optimizer)
 
 
-def behaviour_actions(q: QOutput, config: DQNConfig, eps: float, gen: torch.Generator) -> torch.Tensor:
+def match_prior(batch: ObsBatch) -> torch.Tensor:
+    """(B, N, F) the best word match of each element with each field, 0-1 (the largest shallow feature)."""
+    return batch.shallow.amax(-1).clamp(0.0, 1.0)
+
+
+def _weighted(weights: torch.Tensor, gen: torch.Generator) -> torch.Tensor:
+    """One index per row of ``weights`` (B, K), drawn in proportion; a row of zeros gets 0."""
+    weights = weights.clone()
+    weights[~(weights > 0).any(1), 0] = 1.0
+    return torch.multinomial(weights, 1, generator=gen).squeeze(1)
+
+
+def matched_random_actions(q: QOutput, prior: torch.Tensor, strength: float, gen: torch.Generator) -> torch.Tensor:
+    """Random allowed actions (B, 3) that favour what the instruction names (``DQNConfig.explore_matches``).
+
+    Level by level as :func:`agent.select_actions` draws them, each allowed choice weighted
+    ``1 + strength * match``: an element by its best match with any field, typing (over
+    clicking) by that match, the field typed by the element's match with it. With no match
+    anywhere the draw is uniform over the allowed actions.
+    """
+    rows = torch.arange(prior.shape[0])
+    best = prior.amax(-1)  # (B, N)
+    element = _weighted(q.element_mask.float() * (1.0 + strength * best), gen)
+    kind_w = q.kind_mask[rows, element].float()  # (B, 2)
+    kind_w[:, 1] = kind_w[:, 1] * (1.0 + strength * best[rows, element])
+    kind = _weighted(kind_w, gen)
+    field = _weighted(q.field_mask.float() * (1.0 + strength * prior[rows, element]), gen)
+    return torch.stack([element, kind, torch.where(kind == 1, field, torch.zeros_like(field))], 1)
+
+
+def behaviour_actions(q: QOutput, config: DQNConfig, eps: float, gen: torch.Generator,
+                      batch: ObsBatch | None = None) -> torch.Tensor:
     """The exploring actions (B, 3), one row per observation of ``q``.
 
     "softmax" samples each level from softmax(Q / temperature) as Algorithm 2 does;
-    "epsilon" takes a uniformly random allowed action with probability eps, else the
-    greedy one (``DQNConfig.greedy``). A batch of one draws exactly the random numbers
-    :func:`behaviour_action` does.
+    "epsilon" takes a random allowed action with probability eps, else the greedy one
+    (``DQNConfig.greedy``): uniform, or favouring the instruction's matches
+    (``DQNConfig.explore_matches``; needs ``batch``, the observations ``q`` is of). A batch of
+    one draws exactly the random numbers :func:`behaviour_action` does.
     """
     if config.exploration == "softmax":
         return select_actions(q, "softmax", temperature=config.temperature, generator=gen)
-    if config.greedy == "hierarchical":
+    if config.explore_matches > 0 and batch is None:
+        raise ValueError("explore_matches needs the observation batch the Q values are of")
+    if config.greedy == "hierarchical" and config.explore_matches == 0:
         return select_actions(q, "epsilon", epsilon=eps, generator=gen)
     explore = torch.rand(q.q_element.shape[0], generator=gen) < eps  # (B,)
-    greedy = greedy_actions(q, "composite")  # (B, 3)
+    greedy = select_actions(q, "greedy") if config.greedy == "hierarchical" else greedy_actions(q, "composite")
     if not explore.any():
         return greedy
-    return torch.where(explore[:, None], select_actions(q, "epsilon", epsilon=1.0, generator=gen), greedy)
+    if config.explore_matches > 0:
+        random = matched_random_actions(q, match_prior(batch), config.explore_matches, gen)
+    else:
+        random = select_actions(q, "epsilon", epsilon=1.0, generator=gen)
+    return torch.where(explore[:, None], random, greedy)
 
 
 def behaviour_action(q: QOutput, config: DQNConfig, eps: float, gen: torch.Generator) -> torch.Tensor:

@@ -311,11 +311,12 @@ class Trainer:
                 eps = exploration_eps(dqn, self.total_steps, self.global_step)
                 running = [i for i in every if episodes[i] is not None]
                 with self.timers.time("act"), torch.no_grad():
-                    q = self.model(collate([episodes[i].enc for i in running]))
+                    batch = collate([episodes[i].enc for i in running])
+                    q = self.model(batch)
                     for r, i in enumerate(running):
                         if episodes[i].noops is not None:
                             q = episodes[i].noops.exclude(q, episodes[i].key, row=r)
-                    rows = behaviour_actions(q, dqn, eps, self.gen)  # (len(running), 3)
+                    rows = behaviour_actions(q, dqn, eps, self.gen, batch)  # (len(running), 3)
                 actions = [IDLE_ACTION] * n
                 for i, row in zip(running, rows, strict=True):
                     actions[i] = action_dict(row)

@@ -55,8 +55,9 @@ def evaluate_greedy(env_id: str, checkpoint: str | Path, episodes: int, seed: in
         seed: the first episode's seed (then seed + 1, ...).
         avoid_loops: never repeat an action in a page state (``qweb eval --avoid-loops``).
         per_episode: keep the per-episode rows (dropped by default).
-        **env_kwargs: more ``gymnasium.make`` arguments (the meta env's ``inet``); without
-            ``element_cap``, the pages are observed as the checkpoint's run observed them.
+        **env_kwargs: more ``gymnasium.make`` arguments (the meta env's ``inet``); the pages
+            are observed as the checkpoint's run observed them (its ``element_cap`` and
+            ``label_names``) unless these say otherwise.
     """
     import gymnasium
 
@@ -65,9 +66,10 @@ def evaluate_greedy(env_id: str, checkpoint: str | Path, episodes: int, seed: in
     from trainers.evaluation.rollout import run_episodes
 
     policy = make_checkpoint_policy(checkpoint, avoid_loops=avoid_loops)
-    env = gymnasium.make(env_id, **{"element_cap": policy.element_cap, **env_kwargs})
+    env = gymnasium.make(env_id, **{**policy.page_kwargs(), **env_kwargs})
     try:
-        result = {**run_episodes(env, policy, episodes, seed), "element_cap": env.unwrapped.element_cap}
+        result = {**run_episodes(env, policy, episodes, seed), "element_cap": env.unwrapped.element_cap,
+                  "label_names": env.unwrapped.label_names}
     finally:
         env.close()
     return result if per_episode else {k: v for k, v in result.items() if k != "per_episode"}

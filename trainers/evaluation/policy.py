@@ -44,6 +44,8 @@ class GreedyPolicy:
             the episode (``agent.NoopMemory``; composite greedy only).
         avoid_loops: skip every action already taken in the same state this episode.
         element_cap: most DOM elements its training observed (the default of its evaluations).
+        label_names: how its training read form controls' names (``WebEnv(label_names=...)``;
+            None: the task's), which its evaluations read with too.
     """
 
     def __init__(
@@ -57,6 +59,7 @@ class GreedyPolicy:
         avoid_noops: bool = False,
         avoid_loops: bool = False,
         element_cap: int = 100,
+        label_names: str | None = None,
     ) -> None:
         """Wrap the network."""
         if greedy not in ("composite", "hierarchical"):
@@ -67,8 +70,14 @@ class GreedyPolicy:
         self.name = name
         self.task = task
         self.element_cap = int(element_cap)
+        self.label_names = label_names
         self.greedy = greedy
         self.noops = NoopMemory(loops=avoid_loops) if avoid_noops or avoid_loops else None
+
+    def page_kwargs(self, element_cap: int | None = None) -> dict[str, Any]:
+        """The env arguments that show pages as its training saw them (``element_cap`` overrides the cap)."""
+        return {"element_cap": int(element_cap if element_cap is not None else self.element_cap),
+                **({"label_names": self.label_names} if self.label_names is not None else {})}
 
     @torch.no_grad()
     def q_values(self, obs: dict) -> QOutput:
@@ -142,4 +151,5 @@ def make_checkpoint_policy(path: str | os.PathLike, avoid_loops: bool = False) -
     loaded = load_policy(path)
     return GreedyPolicy(loaded.model, loaded.vocab, loaded.config, name=str(path), task=loaded.task,
                         greedy=loaded.greedy, avoid_noops=loaded.avoid_noops,
-                        avoid_loops=loaded.avoid_loops or avoid_loops, element_cap=loaded.element_cap)
+                        avoid_loops=loaded.avoid_loops or avoid_loops, element_cap=loaded.element_cap,
+                        label_names=loaded.label_names)

@@ -217,7 +217,7 @@ class MetaTrainer(Trainer):
                           "inet_steps": int(loaded.counters.get("global_step", 0)), "inet_keys": loaded.instructor.keys}
         self._original: gym.Env | None = None
         env_kwargs = dict(env_kwargs or {})
-        self._element_cap = int(env_kwargs.get("element_cap", 100))
+        self._page_kwargs = dict(env_kwargs)  # the original env's pages, observed as the run's are
         super().__init__(meta_task(task), model_config, dqn, reward, curriculum, total_steps, out_dir, resume=resume,
                          progress=progress, env_kwargs={**env_kwargs, "inet": loaded.instructor}, init_from=init_from,
                          run_info=run_info)
@@ -240,7 +240,7 @@ class MetaTrainer(Trainer):
         env = envs.eval_env()
 
         if self._original is None:
-            self._original = gymnasium.make(env_id(self.base_task), element_cap=self._element_cap)
+            self._original = gymnasium.make(env_id(self.base_task), **self._page_kwargs)
         policy = GreedyPolicy(self.model, self.vocab, self.model_config, greedy=self.dqn.greedy,
                               avoid_noops=self.dqn.avoid_noops, avoid_loops=self.dqn.avoid_loops)
         n = self.dqn.eval_episodes

@@ -50,7 +50,7 @@ else:  # pragma: no cover - Python 3.10
 
 PRESET_ROOT = Path(str(resources.files(__name__)))
 RUN_KEYS = {
-    "task": str, "steps": int, "trainer": str, "element_cap": int, "init_from": str, "inet": str,
+    "task": str, "steps": int, "trainer": str, "element_cap": int, "init_from": str, "inet": str, "label_names": str,
 }
 """Keys of ``[run]`` and their types."""
 META_KEYS = ("extends", "version", "description", "reproduces", "paper")

@@ -272,6 +272,8 @@ class LoadedPolicy:
     """Whether it acted without repeating any action in a state (``DQNConfig.avoid_loops``)."""
     element_cap: int = 100
     """Most DOM elements its run observed (``run.element_cap``): what it is evaluated on by default."""
+    label_names: str | None = None
+    """How its run read form controls' names (``run.label_names``; None: the task's)."""
 
 
 def load_policy(path: str | os.PathLike) -> LoadedPolicy:
@@ -317,4 +319,5 @@ def load_policy(path: str | os.PathLike) -> LoadedPolicy:
     greedy = str(dqn.get("greedy", "composite"))
     return LoadedPolicy(model=model, vocab=vocab, config=config, task=ckpt.task, counters=ckpt.counters, greedy=greedy,
                         avoid_noops=bool(dqn.get("avoid_noops", False)), avoid_loops=bool(dqn.get("avoid_loops", False)),
-                        element_cap=int((ckpt.extra.get("run") or {}).get("element_cap") or 100))
+                        element_cap=int((ckpt.extra.get("run") or {}).get("element_cap") or 100),
+                        label_names=(ckpt.extra.get("run") or {}).get("label_names"))

@@ -127,6 +127,8 @@ class DQNConfig:
     """Env steps over which epsilon decays linearly, absolute (0: exploration_fraction of the run's first --steps)."""
     temperature: float = bounded(1.0, gt=0)
     """Softmax temperature of the behaviour policy (softmax mode)."""
+    explore_matches: float = bounded(0.0, ge=0, le=1000)
+    """Epsilon mode: random actions favour what the instruction names, each weighted 1 + this x its match (0: uniform)."""
     greedy: Literal["composite", "hierarchical"] = "composite"
     """Greedy action: argmax of the composite Q (what the max target assumes) or level by level (paper section 3)."""
     avoid_noops: bool = False

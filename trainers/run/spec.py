@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from agent import QWebConfig
+from browser_env.elements import LABEL_NAMES
 from trainers.dqn.schedules import legacy_dqn_config, resolve_schedules
 from trainers.presets import CONFIG_TABLES, INIT_PRESET, RUN_KEYS, Preset, PresetError, load_preset, parse_override
 from trainers.run.checkpoint import Checkpoint, CheckpointError
@@ -42,6 +43,8 @@ class TrainSpec:
     """The INET checkpoint of ``trainer = "meta"``."""
     element_cap: int = 100
     """Most DOM elements observed."""
+    label_names: str | None = None
+    """How form controls' names are read (``browser_env.env.LABEL_NAMES``); None: the task's."""
     init_from: str | None = None
     """A checkpoint whose weights the run starts from, or ``preset:NAME`` (that preset's run, trained first)."""
     preset: str | None = None
@@ -55,7 +58,13 @@ class TrainSpec:
         """The spec's plain part, saved in every checkpoint (``extra["run"]``)."""
         return {"task": self.task, "steps": self.steps, "trainer": self.trainer, "inet": self.inet,
                 "element_cap": self.element_cap, "init_from": self.init_from, "preset": self.preset,
-                "preset_version": self.preset_version, "sets": list(self.sets)}
+                "preset_version": self.preset_version, "sets": list(self.sets),
+                **({"label_names": self.label_names} if self.label_names is not None else {})}
+
+    def env_kwargs(self) -> dict[str, Any]:
+        """The env arguments the run's pages are made with: its element cap and label names."""
+        return {"element_cap": self.element_cap,
+                **({"label_names": self.label_names} if self.label_names is not None else {})}
 
     def init_preset(self) -> str | None:
         """The preset whose run this one starts from, when ``init_from`` names one."""
@@ -117,7 +126,7 @@ def fresh_spec(*, preset: str | None = None, task: str | None = None, steps: int
         raise PresetError(f"run.trainer must be dqn or meta, not {run_trainer!r}")
     return TrainSpec(task=p.task, steps=total, configs=configs, trainer=run_trainer,
                      inet=inet or p.run.get("inet"), element_cap=int(p.run.get("element_cap", 100)),
-                     init_from=init_from or p.run.get("init_from"), preset=preset,
+                     label_names=p.run.get("label_names"), init_from=init_from or p.run.get("init_from"), preset=preset,
                      preset_version=p.version if preset else None, sets=tuple(sets))
 
 
@@ -133,6 +142,8 @@ def _check_run(run: dict[str, Any]) -> None:
             raise PresetError(f"run.{key} must be {RUN_KEYS[key].__name__}, not {value!r}")
     if not 1 <= run.get("element_cap", 100) <= MAX_ELEMENT_CAP:
         raise PresetError(f"run.element_cap (--element-cap) must be within [1, {MAX_ELEMENT_CAP}], not {run['element_cap']}")
+    if run.get("label_names") is not None and run["label_names"] not in LABEL_NAMES:
+        raise PresetError(f"run.label_names must be one of {', '.join(LABEL_NAMES)}, not {run['label_names']!r}")
     if run.get("steps", 1) < 1:
         raise PresetError(f"run.steps must be at least 1, not {run['steps']}")
 
@@ -184,7 +195,8 @@ def resumed_spec(ckpt: Checkpoint, *, steps: int | None = None, given: dict[str,
     if total <= step:
         raise CheckpointError(f"--steps {total}: the run is already at step {step}; give a larger --steps")
     return TrainSpec(task=run["task"], steps=total, configs=configs, trainer=run.get("trainer", "dqn"),
-                     inet=run.get("inet"), element_cap=int(run.get("element_cap", 100)), init_from=run.get("init_from"),
+                     inet=run.get("inet"), element_cap=int(run.get("element_cap", 100)),
+                     label_names=run.get("label_names"), init_from=run.get("init_from"),
                      preset=run.get("preset"), preset_version=run.get("preset_version"), sets=tuple(run.get("sets", ())))
 
 
