@@ -132,7 +132,7 @@ def _train_in(spec: TrainSpec, out: Path, resume: bool, progress: bool, ray_conf
     trainer = trainer_cls(
         spec.task, *extra, c["model"], c["dqn"], c["reward"], c["curriculum"],
         total_steps=spec.steps, out_dir=out, resume=resume, progress=progress,
-        env_kwargs={"element_cap": spec.element_cap}, init_from=init_from, run_info=spec.run_info(),
+        env_kwargs=spec.env_kwargs(), init_from=init_from, run_info=spec.run_info(),
     )
     result = trainer.run()
     if result.stopped_early is not None and not result.eval:
