@@ -57,9 +57,8 @@ class TrainSpec:
     def run_info(self) -> dict[str, Any]:
         """The spec's plain part, saved in every checkpoint (``extra["run"]``)."""
         return {"task": self.task, "steps": self.steps, "trainer": self.trainer, "inet": self.inet,
-                "element_cap": self.element_cap, "init_from": self.init_from, "preset": self.preset,
-                "preset_version": self.preset_version, "sets": list(self.sets),
-                **({"label_names": self.label_names} if self.label_names is not None else {})}
+                "init_from": self.init_from, "preset": self.preset, "preset_version": self.preset_version,
+                "sets": list(self.sets), **self.env_kwargs()}
 
     def env_kwargs(self) -> dict[str, Any]:
         """The env arguments the run's pages are made with: its element cap and label names."""
