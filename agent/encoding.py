@@ -238,6 +238,32 @@ def _field_within(words: tuple[str, ...], field_values: list[tuple[str, ...]]) -
     return -1
 
 
+def _joined(words: list[str], targets: set[str]) -> list[str]:
+    """``words`` with each adjacent pair that joins into a word of ``targets`` read as that word.
+
+    The page's "User name" or "E-mail" then matches the instruction's key ``username`` or
+    ``email``, which no whole-word comparison of the two spellings sees.
+    """
+    out: list[str] = []
+    i = 0
+    while i < len(words):
+        if i + 1 < len(words) and words[i] + words[i + 1] in targets:
+            out.append(words[i] + words[i + 1])
+            i += 2
+        else:
+            out.append(words[i])
+            i += 1
+    return out
+
+
+def _match_words(attributes: list[list[str]], fold: bool, join: set[str] | None) -> list[list[str]]:
+    """The words each attribute is matched with: folded to lower case, split spellings of ``join`` joined."""
+    matched = [[w.lower() for w in words] for words in attributes] if fold else attributes
+    if join is not None:
+        matched = [_joined(words, join) if len(words) > 1 else words for words in matched]
+    return matched
+
+
 def _value_slots(values: list[list[str]]) -> dict[str, str]:
     """Each word of the fields' values -> the slot of the first field whose value has it.
 
@@ -315,7 +341,7 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
         allowed[i] = bool(el.get("visible", 1)) and (bool(el.get("leaf", 0)) or interactive)
         typeable[i] = text_like
         attributes = [tokenize(str(el.get(name, "")), config.keep_case) for name in ATTRIBUTES]
-        matched = [[w.lower() for w in words] for words in attributes] if fold else attributes
+        matched = _match_words(attributes, fold, matches.all_words if config.join_matches else None)
         value_words = tuple(matched[ATTRIBUTES.index("value")])
         if value_words and value_words in field_values:
             value_field[i] = field_values.index(value_words)

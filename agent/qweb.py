@@ -58,6 +58,8 @@ class QWebConfig:
     """Words keep their case: "Okay" and "okay" are two words (False: every word lower-cased)."""
     fold_matches: bool = False
     """With keep_case, word matches ignore case (shallow features, overlaps, value match); embeddings and value slots keep it."""
+    join_matches: bool = False
+    """Word matches also read two adjacent page words as one where joined they are an instruction word ("User name": username)."""
     value_slots: bool = False
     """A value's words are embedded as their field's slot (<value 0>, ...) in instruction and page (False: as in the paper)."""
 

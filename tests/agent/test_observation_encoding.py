@@ -203,3 +203,25 @@ def test_fold_matches_lets_a_word_match_in_any_case_while_slots_keep_it() -> Non
     slot = vocab.ids(["<value 0>"], False)[0]
     assert enc.element_tokens[1, text, 0] == slot != enc.element_tokens[2, text, 0]  # "okay" is itself
     assert enc.value_tokens[0, 0] == slot and vocab.word(int(enc.key_tokens[1, 0])) == "action"  # embedded as written
+
+
+def test_join_matches_reads_a_split_spelling_as_the_instruction_word() -> None:
+    # A sign-up form (form-signup): the box labelled "User name" is the username's, and its word
+    # "name" is the key of another field. Whole words match it with the field "name" only; with
+    # join_matches its two words are the key "username", and "E-mail" is the key "email".
+    obs = observation([("name", "Ann Lee"), ("username", "annl"), ("email", "a@b.org")], [
+        element(0, tag="form", leaf=0),
+        element(1, 0, 1, tag="input", type="text", aria_label="Full name"),
+        element(2, 0, 1, tag="input", type="text", aria_label="User name"),
+        element(3, 0, 1, tag="input", type="text", aria_label="E-mail address"),
+    ])
+    joined = dataclasses.replace(CONFIG, shallow=True, join_matches=True)
+    plain = encode_observation(obs, Vocabulary(1000), dataclasses.replace(joined, join_matches=False))
+    enc = encode_observation(obs, Vocabulary(1000), joined)
+    fields_of = lambda e, i: {f for el, f, _ in e.shallow_pos.tolist() if el == i}  # noqa: E731
+    assert fields_of(plain, 2) == {0} and fields_of(enc, 2) == {1}
+    assert fields_of(plain, 3) == set() and fields_of(enc, 3) == {2}
+    assert fields_of(plain, 1) == fields_of(enc, 1) == {0}  # "Full name" joins into no instruction word
+    exact = shallow_feature_index("key", "aria_label", "exact")
+    assert [el for el, f, k in enc.shallow_pos.tolist() if k == exact] == [2]  # "username" == the key
+    assert torch.equal(enc.element_tokens, plain.element_tokens)  # embeddings keep the page's words
