@@ -164,6 +164,21 @@ def short_table(rows: list[dict]) -> list[str]:
     return lines
 
 
+def without_row(rows: list[dict]) -> list[str]:
+    """The sweep's tasks that have no row: those the general preset cannot take (with why), then those not yet run."""
+    try:
+        sweep = sweep_tasks()
+    except ImportError:  # no miniwob package: the sweep is not known here
+        return []
+    have = {row["task"] for row in rows}
+    beyond = SWEEP.get("beyond_general", {})
+    lines = [f"- {task}: not run, it {beyond[task]}." for task in sweep if task in beyond and task not in have]
+    todo = [task for task in sweep if task not in beyond and task not in have]
+    if todo:
+        lines.append(f"- not yet run ({len(todo)}): {', '.join(todo)}.")
+    return ["", f"Sweep tasks without a row ({len(sweep) - len(have & set(sweep))} of {len(sweep)}):", *lines] if lines else []
+
+
 def write_table(out: Path) -> None:
     """``OUT/README.md`` from every task's JSON; the paper rows' short table into the README too."""
     rows = [json.loads(p.read_text()) for p in sorted(out.glob("*.json"))]
@@ -175,7 +190,7 @@ def write_table(out: Path) -> None:
         "preset). Success: raw reward +1 on 100 test-block episodes per training seed, each seed's best.pt chosen "
         "on the validation block. Published figures: benchmarks/official_anchors.json (CC-Net and human are mean "
         "scores, here in percent). Train seconds: wall-clock of training on this machine, often beside other work.",
-        "", *table(rows)]) + "\n")
+        "", *table(rows), *(without_row(rows) if out.name == "general" else [])]) + "\n")
 
 
 def main(argv: list[str] | None = None) -> int:

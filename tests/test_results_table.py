@@ -133,3 +133,16 @@ def test_the_readme_carries_the_official_short_table_between_its_own_markers(sui
     readme.write_text(f"a\n{suite_py.BEGIN}\nold\n{suite_py.END}\nb\n")
     suite_py.update_readme(readme, ["| new |"], suite_py.BEGIN, suite_py.END)
     assert readme.read_text() == f"a\n{suite_py.BEGIN}\n| new |\n{suite_py.END}\nb\n"
+
+
+def test_the_sweep_table_names_every_task_without_a_row_and_why(suite_py):
+    pytest.importorskip("miniwob")
+    sweep = suite_py.sweep_tasks()
+    beyond = suite_py.SWEEP["beyond_general"]
+    assert set(beyond) <= set(sweep)  # in the sweep: clicks and typing, only the general preset cannot take them
+    rows = [{"task": task} for task in sweep if task not in beyond][:-2]
+    lines = suite_py.without_row(rows)
+    assert lines[1] == f"Sweep tasks without a row ({len(beyond) + 2} of {len(sweep)}):"
+    assert any(line.startswith("- click-checkboxes-large: not run, it names 8 to 13 boxes") for line in lines)
+    assert lines[-1].startswith("- not yet run (2): ")
+    assert suite_py.without_row([{"task": task} for task in sweep]) == []
