@@ -46,9 +46,10 @@ def evaluate_form(page: Path, spec: Path, policy: Path, episodes: int) -> dict:
     from trainers.evaluation.policy import make_checkpoint_policy
     from trainers.evaluation.rollout import run_episodes
 
-    env = WebEnv(form_task(page, spec))
+    greedy = make_checkpoint_policy(policy)
+    env = WebEnv(form_task(page, spec), **greedy.page_kwargs())  # as its training observed pages (cap, label names)
     try:
-        return run_episodes(env, make_checkpoint_policy(policy), episodes, test_seed(0))
+        return run_episodes(env, greedy, episodes, test_seed(0))
     finally:
         env.close()
 
