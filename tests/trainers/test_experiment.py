@@ -83,6 +83,37 @@ def test_a_run_reading_nearby_labels_is_trained_resumed_and_evaluated_so(tmp_pat
     plain = tmp_path / "plain"
     train_run([*SMALL, "--steps", "12"], plain)  # the task's own: a bundled page reads aria-label or title only
     assert evaluate_greedy(env_id("click-test"), plain / "checkpoint.pt", 1, 10_000_000)["label_names"] == "off"
+    # The form filler's benchmark runs the hand-written forms as the run observed its pages too.
+    import browser_env.env
+
+    seen = []
+
+    class Recorded(browser_env.env.WebEnv):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            seen.append(self.label_names)
+
+    form_filler = _benchmark("form_filler")
+    page = Path(__file__).resolve().parents[2] / "examples" / "forms" / "member-login.html"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(browser_env.env, "WebEnv", Recorded)
+        assert form_filler.evaluate_form(page, page.with_suffix(".json"), out / "checkpoint.pt", 1)["episodes"] == 1
+    assert seen == ["nearby"]
+
+
+def _benchmark(name: str):
+    """``benchmarks/NAME.py`` as a module (its own folder on the path: it imports run.py from beside it)."""
+    import importlib.util
+
+    folder = Path(__file__).resolve().parents[2] / "benchmarks"
+    sys.path.insert(0, str(folder))
+    try:
+        spec = importlib.util.spec_from_file_location(name, folder / f"{name}.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    finally:
+        sys.path.remove(str(folder))
+    return module
 
 
 def test_a_failing_run_raises(tmp_path):
