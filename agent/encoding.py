@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import torch
 
+from agent.matching import N_SIMILARITIES, SIMILARITIES, Matches, field_within, match_words, slotted, value_slots
 from agent.vocab import Vocabulary, tokenize
 from browser_env.elements import ELEMENT_ATTRIBUTES, takes_text
 from browser_env.elements import TEXT_INPUT_TYPES as TEXT_INPUT_TYPES  # re-exported for agent.encoding users
@@ -28,13 +29,8 @@ FLAGS = ("checked", "selected", "focused", "visible", "leaf")
 N_FLAGS = len(FLAGS) + 2
 """Flag features per element: ``FLAGS`` then "interactive" and "takes text"."""
 INTERACTIVE_TAGS = frozenset({"button", "a", "input", "select", "textarea", "label"})
-N_SIMILARITIES = 4
-"""Word-level similarities per (field part, attribute): Jaccard, subset, superset, exact match."""
 N_SHALLOW = 2 * len(ATTRIBUTES) * N_SIMILARITIES
 """Shallow features per (element, field) before siblings: (key, value) x attribute x similarity."""
-
-
-SIMILARITIES = ("jaccard", "subset", "superset", "exact")
 
 
 def flag_count(config: QWebConfig) -> int:
@@ -174,113 +170,6 @@ class ObsBatch:
         return ObsBatch(**{f.name: getattr(self, f.name).to(device) for f in fields(self)})
 
 
-def _similarities(part: set[str], part_seq: tuple[str, ...], attr: set[str],
-                  attr_seq: tuple[str, ...]) -> tuple[float, float, float, float]:
-    """Jaccard, subset (part within attr), superset (attr within part), exact match."""
-    inter = len(part & attr)
-    if inter == 0:
-        return 0.0, 0.0, 0.0, 0.0
-    union = len(part) + len(attr) - inter
-    return (inter / union, float(inter == len(part)), float(inter == len(attr)),
-            float(part_seq == attr_seq))
-
-
-class _Matches:
-    """Word matches of one observation's elements with its instruction fields (sparse lists)."""
-
-    def __init__(self, fields: tuple[dict[str, Any], ...], n_tok: int, keep_case: bool = False) -> None:
-        self.n_tok = n_tok
-        self.keys = [tokenize(str(f["key"]), keep_case) for f in fields]
-        self.values = [tokenize(str(f["value"]), keep_case) for f in fields]
-        # Per field: ((key set, key sequence), (value set, value sequence)).
-        self.parts = [((set(k), tuple(k)), (set(v), tuple(v))) for k, v in zip(self.keys, self.values, strict=True)]
-        self.field_words = [set(k) | set(v) for k, v in zip(self.keys, self.values, strict=True)]
-        self.all_words: set[str] = set().union(*self.field_words)
-        self.ov_pos: list[tuple[int, int]] = []
-        self.ov_tok: list[str] = []
-        self.ov_w: list[float] = []
-        self.sh_pos: list[tuple[int, int, int]] = []
-        self.sh_val: list[float] = []
-
-    def add_element(self, i: int, attributes: list[list[str]]) -> None:
-        """Record element ``i``'s overlaps and shallow features; ``attributes``: its words per attribute."""
-        n_attr = len(ATTRIBUTES)
-        for f, fwords in enumerate(self.field_words):
-            overlaps: list[list[str]] = []  # the overlap words of each attribute that has some
-            for a, words in enumerate(attributes):
-                if not words or fwords.isdisjoint(words):
-                    continue
-                overlaps.append(list(dict.fromkeys(w for w in words if w in fwords))[: self.n_tok])
-                attr, attr_seq = set(words), tuple(words)
-                for p, (part, part_seq) in enumerate(self.parts[f]):
-                    base = (p * n_attr + a) * N_SIMILARITIES
-                    for k, sim in enumerate(_similarities(part, part_seq, attr, attr_seq)):
-                        if sim:
-                            self.sh_pos.append((i, f, base + k))
-                            self.sh_val.append(sim)
-            for common in overlaps:
-                w = 1.0 / (len(common) * len(overlaps))
-                self.ov_pos.extend((i, f) for _ in common)
-                self.ov_tok.extend(common)
-                self.ov_w.extend(w for _ in common)
-
-
-def _field_within(words: tuple[str, ...], field_values: list[tuple[str, ...]]) -> int:
-    """The first field whose (non-empty) words run, in order, inside ``words``; -1 for none.
-
-    A box that holds the menu label "Abu Dhabi, United Arab Emirates (AUH)" holds the
-    instruction's "AUH" in the sense the page judges it (the airport is the same).
-    """
-    for f, value in enumerate(field_values):
-        k = len(value)
-        if k and any(words[j:j + k] == value for j in range(len(words) - k + 1)):
-            return f
-    return -1
-
-
-def _joined(words: list[str], targets: set[str]) -> list[str]:
-    """``words`` with each adjacent pair that joins into a word of ``targets`` read as that word.
-
-    The page's "User name" or "E-mail" then matches the instruction's key ``username`` or
-    ``email``, which no whole-word comparison of the two spellings sees.
-    """
-    out: list[str] = []
-    i = 0
-    while i < len(words):
-        if i + 1 < len(words) and words[i] + words[i + 1] in targets:
-            out.append(words[i] + words[i + 1])
-            i += 2
-        else:
-            out.append(words[i])
-            i += 1
-    return out
-
-
-def _match_words(attributes: list[list[str]], fold: bool, join: set[str] | None) -> list[list[str]]:
-    """The words each attribute is matched with: folded to lower case, split spellings of ``join`` joined."""
-    matched = [[w.lower() for w in words] for words in attributes] if fold else attributes
-    if join is not None:
-        matched = [_joined(words, join) if len(words) > 1 else words for words in matched]
-    return matched
-
-
-def _value_slots(values: list[list[str]]) -> dict[str, str]:
-    """Each word of the fields' values -> the slot of the first field whose value has it.
-
-    A slot ("<value 0>") is no word tokenize can give, so no page text becomes one.
-    """
-    slot: dict[str, str] = {}
-    for f, words in enumerate(values):
-        for w in words:
-            slot.setdefault(w, f"<value {f}>")
-    return slot
-
-
-def _slotted(words: list[str], slot: dict[str, str]) -> list[str]:
-    """``words`` with each value word replaced by its slot (``slot`` empty: unchanged)."""
-    return [slot.get(w, w) for w in words] if slot else words
-
-
 def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfig,
                        grow: bool = True) -> EncodedObs:
     """Encode an env observation (docs/observation.md) once, for the policy and the replay buffer.
@@ -308,7 +197,7 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
     # fold_matches: words are embedded as written, but match the instruction's in any case (the
     # instruction's "Share" and a button whose only word is its class "share").
     fold = config.keep_case and config.fold_matches
-    matches = _Matches(tuple(obs["fields"]), n_tok, config.keep_case and not fold)
+    matches = Matches(tuple(obs["fields"]), n_tok, config.keep_case and not fold)
     keys, values = (matches.keys, matches.values) if not fold else (
         [tokenize(str(f[part]), True) for f in obs["fields"]] for part in ("key", "value"))
     key_tokens = np.zeros((n_fields, ft), dtype=id_dtype)
@@ -316,11 +205,11 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
     # value_slots: a value's words are embedded as their field's slot wherever they occur, so a
     # name scores by being the instruction's, not by what its own embedding learnt (on
     # navigate-tree a seed failed every episode asking for one name of the 72, "Lucian").
-    slot = _value_slots(values) if config.value_slots else {}
+    slot = value_slots(values) if config.value_slots else {}
     overlap_slot = {w.lower(): s for w, s in reversed(slot.items())} if fold else slot  # the first field's wins
     for f in range(n_fields):
         for out, words in ((key_tokens, keys[f]), (value_tokens, values[f])):
-            ids = vocab.ids(_slotted(words[:ft], slot), grow)
+            ids = vocab.ids(slotted(words[:ft], slot), grow)
             out[f, : len(ids)] = ids
 
     elements = obs["elements"]
@@ -341,15 +230,15 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
         allowed[i] = bool(el.get("visible", 1)) and (bool(el.get("leaf", 0)) or interactive)
         typeable[i] = text_like
         attributes = [tokenize(str(el.get(name, "")), config.keep_case) for name in ATTRIBUTES]
-        matched = _match_words(attributes, fold, matches.all_words if config.join_matches else None)
+        matched = match_words(attributes, fold, matches.all_words if config.join_matches else None)
         value_words = tuple(matched[ATTRIBUTES.index("value")])
         if value_words and value_words in field_values:
             value_field[i] = field_values.index(value_words)
         elif value_words and config.value_match_within:
-            value_field[i] = _field_within(value_words, field_values)
+            value_field[i] = field_within(value_words, field_values)
         for a, words in enumerate(attributes):
             if words:
-                ids = vocab.ids(_slotted(words[:n_tok], slot), grow)
+                ids = vocab.ids(slotted(words[:n_tok], slot), grow)
                 tokens[i, a, : len(ids)] = ids
         if not matches.all_words.isdisjoint(w for words in matched for w in words):
             matches.add_element(i, matched)
@@ -365,7 +254,7 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
         key_tokens=torch.from_numpy(key_tokens),
         value_tokens=torch.from_numpy(value_tokens),
         overlap_pos=torch.tensor(matches.ov_pos, dtype=torch.int16).reshape(-1, 2),
-        overlap_token=torch.tensor(vocab.ids(_slotted(matches.ov_tok, overlap_slot), grow), dtype=torch.int32),
+        overlap_token=torch.tensor(vocab.ids(slotted(matches.ov_tok, overlap_slot), grow), dtype=torch.int32),
         overlap_weight=torch.tensor(matches.ov_w, dtype=torch.float32),
         shallow_pos=torch.tensor(matches.sh_pos, dtype=torch.int16).reshape(-1, 3),
         shallow_value=torch.tensor(matches.sh_val, dtype=torch.float32),
