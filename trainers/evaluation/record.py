@@ -25,6 +25,7 @@ from typing import Any
 import torch
 
 from agent.policy import composite_table
+from browser_env.elements import ELEMENT_ATTRIBUTES
 
 logger = logging.getLogger(__name__)
 
@@ -32,14 +33,24 @@ TOP_K = 3
 KIND_NAMES = ("click", "type")
 
 
-def summarize_elements(obs: dict, limit: int = 60) -> list[dict[str, Any]]:
-    """A compact view of the element tree: index, ref, depth, tag, text/value/id."""
+def summarize_elements(obs: dict) -> list[dict[str, Any]]:
+    """The element tree the agent read, compactly: every element with its non-empty words and set flags.
+
+    Each row: index (what an action's ``element`` names), ref, depth, tag, then each text
+    attribute the agent embeds that is not empty (text cut to 40 characters) and each state flag
+    that is set (``visible`` only when an element is hidden), so a failure can be read off the trace.
+    """
     out = []
-    for i, el in enumerate(obs["elements"][:limit]):
-        row = {"index": i, "ref": int(el["ref"]), "depth": int(el["depth"]), "tag": el["tag"]}
-        for key in ("text", "value", "id", "type"):
+    for i, el in enumerate(obs["elements"]):
+        row: dict[str, Any] = {"index": i, "ref": int(el["ref"]), "depth": int(el["depth"]), "tag": el["tag"]}
+        for key in ELEMENT_ATTRIBUTES[1:]:
             if el.get(key):
                 row[key] = str(el[key])[:40]
+        for flag in ("checked", "selected", "focused", "acted"):
+            if el.get(flag):
+                row[flag] = 1
+        if not el.get("visible", 1):
+            row["visible"] = 0
         out.append(row)
     return out
 
