@@ -4,20 +4,17 @@ from __future__ import annotations
 
 import importlib.util
 import json
-import sys
 from pathlib import Path
 
 import pytest
+from benchmark_scripts import load_benchmark
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
 def run_py():
-    spec = importlib.util.spec_from_file_location("run_py", ROOT / "benchmarks" / "run.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("run", "run_py")
 
 
 def row(preset: str, rates: list[float], paper: str = "100") -> dict:
@@ -64,15 +61,7 @@ def test_the_readme_table_is_replaced_between_its_markers_and_nothing_else(run_p
 
 @pytest.fixture(scope="module")
 def suite_py():
-    sys_path = str(ROOT / "benchmarks")
-    sys.path.insert(0, sys_path)  # official_suite imports run.py from beside it
-    try:
-        spec = importlib.util.spec_from_file_location("official_suite", ROOT / "benchmarks" / "official_suite.py")
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-    finally:
-        sys.path.remove(sys_path)
-    return module
+    return load_benchmark("official_suite")
 
 
 def test_the_official_table_sets_each_task_beside_the_published_figures_and_means_the_shared_ones(suite_py):

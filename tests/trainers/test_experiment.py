@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from benchmark_scripts import load_benchmark
 
 from browser_env import env_id
 from trainers.evaluation.experiment import TrainingFailed, evaluate_greedy, read_run, train_run
@@ -93,27 +94,13 @@ def test_a_run_reading_nearby_labels_is_trained_resumed_and_evaluated_so(tmp_pat
             super().__init__(*args, **kwargs)
             seen.append(self.label_names)
 
-    form_filler = _benchmark("form_filler")
+    form_filler = load_benchmark("form_filler")
     page = Path(__file__).resolve().parents[2] / "examples" / "forms" / "member-login.html"
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(browser_env.env, "WebEnv", Recorded)
         assert form_filler.evaluate_form(page, page.with_suffix(".json"), out / "checkpoint.pt", 1)["episodes"] == 1
     assert seen == ["nearby"]
 
-
-def _benchmark(name: str):
-    """``benchmarks/NAME.py`` as a module (its own folder on the path: it imports run.py from beside it)."""
-    import importlib.util
-
-    folder = Path(__file__).resolve().parents[2] / "benchmarks"
-    sys.path.insert(0, str(folder))
-    try:
-        spec = importlib.util.spec_from_file_location(name, folder / f"{name}.py")
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-    finally:
-        sys.path.remove(str(folder))
-    return module
 
 
 def test_a_failing_run_raises(tmp_path):
