@@ -92,7 +92,7 @@ def test_a_step_size_decay_must_have_an_absolute_length(tmp_path, monkeypatch):
 def test_config_show_prints_resolvable_toml():
     import tomllib
 
-    p = load_preset("social-media-all/se-ar")
+    p = load_preset("social-media-all/se-ar-staged")
     text = p.to_toml()
     data = tomllib.loads(text)
     assert data["run"]["init_from"] == "preset:social-media-all/se-ar-base"
