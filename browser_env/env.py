@@ -120,7 +120,8 @@ class WebEnv(gym.Env):
         self.gamma = gamma
         self.max_steps = int(max_steps or self.task.max_steps)
         self.label_names = label_names_mode(self.task, label_names)
-        self._opts = {"cap": self.element_cap, "step_ms": step_ms, "label_names": self.label_names != "off",
+        self._opts = {"cap": self.element_cap, "step_ms": step_ms, "settle_ms": int(self.task.settle_ms),
+                      "label_names": self.label_names != "off",
                       "nearby_labels": self.label_names == "nearby"}
         self.observation_space = observation_space(self.element_cap)
         self.action_space = action_space(self.element_cap, self.task.max_fields)

@@ -96,9 +96,16 @@ _UTTERANCE_WORDS = ("email-inbox-forward-nl", "email-inbox-forward-nl-turk", "em
 their instruction is the utterance's words, each its own field (``word 1`` ... ``word 12``), so the
 encoder reads them like any field and Type can type any one word (a name, say)."""
 UTTERANCE_WORD_FIELDS = 12
-POTENTIAL_TASKS = ("social-media-all",)
+POTENTIAL_TASKS = ("social-media-all", "book-flight", "book-flight-nodelay")
 """Official tasks whose potential (reward augmentation) qweb reads from the page's DOM (js/miniwob_adapter.js
 POTENTIALS); every other official page has no goal items and reports 0."""
+
+SETTLE_TASKS = {"book-flight": 1000}
+"""Official tasks whose pages answer an action later than the step's 100 virtual ms, and the ms the env
+waits for that answer (``TaskSpec.settle_ms``): book-flight's airport menus open 300 ms after the last
+key and its calendar fades in over 400 ms (book-flight-nodelay has neither delay). In the package's
+env, whose steps take real time, the menu is there a step or two later; under the virtual clock the
+agent saw it only three steps later, and only if it had not left the box."""
 
 
 @dataclass(frozen=True)
@@ -238,6 +245,7 @@ def _spec(name: str, root: Path, package_flags: dict[str, bool]) -> TaskSpec:
         deterministic=name not in _NONDETERMINISTIC and not flagged,
         note=note,
         potential=name in POTENTIAL_TASKS,
+        settle_ms=SETTLE_TASKS.get(name, 0),
     )
 
 

@@ -51,6 +51,10 @@ class TaskSpec:
         potential: whether the page reports a potential of its state (the goal items held),
             which reward augmentation (section 4.2) needs; an official page reports one only on
             the tasks of ``official.POTENTIAL_TASKS``.
+        settle_ms: after each action's ``step_ms``, let the page answer it: the timers the action
+            made run while due within this many virtual ms (0: off). Official book-flight's
+            autocomplete searches 300 ms after the last key, so without it the menu of airports
+            is not on the page the action returns (``official.SETTLE_TASKS``).
     """
 
     name: str
@@ -72,6 +76,7 @@ class TaskSpec:
     note: str = ""
     label_names: bool = False
     potential: bool = True
+    settle_ms: int = 0
 
     def to_dict(self) -> dict:
         """JSON-able metadata (for ``qweb tasks --json``)."""
@@ -89,6 +94,7 @@ class TaskSpec:
             "note": self.note,
             "label_names": self.label_names,
             "potential": self.potential,
+            "settle_ms": self.settle_ms,
         }
 
 

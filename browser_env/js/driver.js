@@ -163,6 +163,9 @@
   }
 
   function stepRows(action, opts) {
+    const clock = window.__qwebClock;
+    const settleMs = opts && opts.settle_ms > 0 && clock && typeof clock.settle === 'function' ? opts.settle_ms : 0;
+    const mark = settleMs ? clock.mark() : 0;
     let invalid = null;
     try {
       invalid = perform(action);
@@ -170,6 +173,7 @@
       invalid = 'action raised: ' + (e && e.message ? e.message : toStr(e));
     }
     if (window.QWEB) window.QWEB.advanceClock(opts && opts.step_ms != null ? opts.step_ms : 100);
+    if (settleMs) clock.settle(mark, settleMs);
     const before = lastPage;
     const out = observeRows(opts);
     // Only an action that changed the page marks its element: clicking the tab already shown

@@ -194,7 +194,26 @@
       });
       return targets ? (right - wrong) / targets : 0;
     },
+    // "Book the cheapest one-way flight from: X to: Y on MM/DD/YYYY.": a quarter for each of the
+    // From and To boxes holding an airport of the page's list that names X (Y), the date box
+    // holding the date, and the results shown for that search. The booking itself is the reward.
+    'book-flight': flightPotential,
+    'book-flight-nodelay': flightPotential,
   };
+
+  function flightPotential() {
+    const bold = document.querySelectorAll('#query .bold');
+    if (bold.length < 4) return 0;
+    const airports = window.DOMESTIC_FLIGHTS || [];
+    const box = function (id) { const el = document.getElementById(id); return el ? el.value : ''; };
+    const names = function (value, want) { return airports.indexOf(value) !== -1 && value.indexOf(want) !== -1; };
+    const done = [names(box('flight-from'), bold[1].textContent), names(box('flight-to'), bold[2].textContent),
+      box('datepicker') === bold[3].textContent];
+    const results = document.getElementById('results');
+    const shown = results !== null && !results.classList.contains('hide') && results.querySelector('.flight') !== null;
+    done.push(shown && done[0] && done[1] && done[2]);
+    return done.filter(Boolean).length / done.length;
+  }
   const taskName = String(location.pathname).split('/').pop().replace(/\.html$/, '');
   const potentialOf = POTENTIALS[taskName] || function () { return 0; };
 

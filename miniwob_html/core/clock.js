@@ -107,6 +107,15 @@
     clock.now = end;
   }
 
+  /**
+   * Wait out the page's answer to an action: advance while a one-shot timer made since
+   * `mark()` returned `since` is due within `horizon` ms of now (a debounced search, a
+   * fade-in's frames). Intervals and older timers run only as time passes them.
+   */
+  function settle(since, horizon) {
+    drain(function (t) { return !t.every && t.id >= since; }, max(0, Number(horizon) || 0));
+  }
+
   /** Advance while a timer that `pending` selects is due within `horizon` ms of now. */
   function drain(pending, horizon) {
     const limit = clock.now + horizon;
@@ -175,6 +184,9 @@
     now: function () { return clock.now; },
     epoch: function () { return clock.epoch; },
     advance: advance,
+    /** The id the next timer gets: what settle() counts from. */
+    mark: function () { return clock.nextId; },
+    settle: settle,
     rewind: rewind,
     reset: reset,
     makeDormant: makeDormant,

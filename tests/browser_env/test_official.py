@@ -230,3 +230,52 @@ def test_social_media_all_reports_the_share_of_its_goal_done_as_its_potential(br
         assert get_task("miniwob:social-media-all").potential and not get_task("miniwob:click-button").potential
     finally:
         env.close()
+
+
+@pytest.mark.browser
+def test_book_flight_is_bookable_within_its_steps_and_reports_its_potential(browser):
+    # The airport menu is on the page the typing step returns (the env waits out the page's 300 ms
+    # debounce, official.SETTLE_TASKS), and each quarter of the goal raises the potential: From, To,
+    # the date picked on the calendar, the results of that search; the right flight is the reward.
+    import re
+
+    env = browser_env.make_env("miniwob:book-flight")
+    months = ["January", "February", "March", "April", "May", "June", "July", "August", "September", "October",
+              "November", "December"]
+    try:
+        obs, info = env.reset(seed=3)
+        keys = [f["key"] for f in obs["fields"]]
+        want = {f["key"]: f["value"] for f in obs["fields"]}
+        seen = [info["potential"]]
+
+        def act(pred, kind=0, field=0):
+            nonlocal obs
+            i = next(i for i, e in enumerate(obs["elements"]) if e["visible"] and pred(e))
+            obs, reward, terminated, _, info = env.step({"element": i, "kind": kind, "field": field})
+            seen.append(info["potential"])
+            return reward, terminated, info
+
+        for key, box in (("from", "flight-from"), ("to", "flight-to")):
+            act(lambda e, box=box: e["id"] == box, 1, keys.index(key))
+            act(lambda e, key=key: e["class"] == "ui-menu-item-wrapper" and want[key] in e["text"])
+        act(lambda e: e["id"] == "datepicker")
+        month, day, _ = (int(x) for x in want["date"].split("/"))
+        for _ in range(3):
+            shown = months.index(next(e["text"] for e in obs["elements"] if e["class"] == "ui-datepicker-month")) + 1
+            if shown == month:
+                break
+            act(lambda e, shown=shown: e["text"] == ("Prev" if shown > month else "Next"))
+        act(lambda e: e["tag"] == "a" and e["text"] == str(day))
+        act(lambda e: e["id"] == "search")
+        flights = [(int(re.sub(r"\D", "", e["text"])), i) for i, e in enumerate(obs["elements"])
+                   if e["class"].startswith("flight-price")]
+        minutes = [int(h) * 60 + int(m) for h, m in (re.findall(r"\d+", e["text"]) for e in obs["elements"]
+                                                     if e["class"] == "time-duration")]
+        best = (min(flights) if want["criterion"] == "cheapest" else flights[minutes.index(min(minutes))])[1]
+        reward, terminated, info = act(lambda e: e is obs["elements"][best])
+        assert (reward, terminated, info["success"]) == (1.0, True, True)
+        assert len(seen) <= env.unwrapped.max_steps + 1
+        assert [p for i, p in enumerate(seen) if i == 0 or p != seen[i - 1]] == [0.0, 0.25, 0.5, 0.75, 1.0]
+        assert get_task("miniwob:book-flight").settle_ms > 0 and get_task("miniwob:book-flight-nodelay").settle_ms == 0
+    finally:
+        env.close()
