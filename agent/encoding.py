@@ -14,13 +14,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import torch
 
-from agent.matching import N_SIMILARITIES, SIMILARITIES, Matches, field_within, match_words, slotted, value_slots
+from agent.matching import N_SIMILARITIES, SIMILARITIES, Matches, Slots, field_within, match_words
 from agent.vocab import Vocabulary, tokenize
 from browser_env.elements import ELEMENT_ATTRIBUTES, takes_text
 from browser_env.elements import TEXT_INPUT_TYPES as TEXT_INPUT_TYPES  # re-exported for agent.encoding users
 
 if TYPE_CHECKING:
-    from agent.qweb import QWebConfig
+    from agent.config import QWebConfig
 
 ATTRIBUTES = ELEMENT_ATTRIBUTES
 """Element attributes that are embedded and compared with the instruction, in the observation's order."""
@@ -205,11 +205,10 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
     # value_slots: a value's words are embedded as their field's slot wherever they occur, so a
     # name scores by being the instruction's, not by what its own embedding learnt (on
     # navigate-tree a seed failed every episode asking for one name of the 72, "Lucian").
-    slot = value_slots(values) if config.value_slots else {}
-    overlap_slot = {w.lower(): s for w, s in reversed(slot.items())} if fold else slot  # the first field's wins
+    slots = Slots(values, config.value_slots, config.whole_value_slots, fold)
     for f in range(n_fields):
         for out, words in ((key_tokens, keys[f]), (value_tokens, values[f])):
-            ids = vocab.ids(slotted(words[:ft], slot), grow)
+            ids = vocab.ids(slots.words(words[:ft]), grow)
             out[f, : len(ids)] = ids
 
     elements = obs["elements"]
@@ -238,10 +237,12 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
             value_field[i] = field_within(value_words, field_values)
         for a, words in enumerate(attributes):
             if words:
-                ids = vocab.ids(slotted(words[:n_tok], slot), grow)
+                ids = vocab.ids(slots.words(words[:n_tok]), grow)
                 tokens[i, a, : len(ids)] = ids
         if not matches.all_words.isdisjoint(w for words in matched for w in words):
+            start = len(matches.ov_tok)
             matches.add_element(i, matched)
+            slots.add_overlaps(start, len(matches.ov_tok), matched)
     if n_el and not allowed.any():
         allowed[:] = True  # nothing qualifies (e.g. all hidden): let the agent act on anything
     typeable &= allowed
@@ -254,7 +255,7 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
         key_tokens=torch.from_numpy(key_tokens),
         value_tokens=torch.from_numpy(value_tokens),
         overlap_pos=torch.tensor(matches.ov_pos, dtype=torch.int16).reshape(-1, 2),
-        overlap_token=torch.tensor(vocab.ids(slotted(matches.ov_tok, overlap_slot), grow), dtype=torch.int32),
+        overlap_token=torch.tensor(vocab.ids(slots.overlaps(matches.ov_tok), grow), dtype=torch.int32),
         overlap_weight=torch.tensor(matches.ov_w, dtype=torch.float32),
         shallow_pos=torch.tensor(matches.sh_pos, dtype=torch.int16).reshape(-1, 3),
         shallow_value=torch.tensor(matches.sh_val, dtype=torch.float32),

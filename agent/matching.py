@@ -123,3 +123,60 @@ def value_slots(values: list[list[str]]) -> dict[str, str]:
 def slotted(words: list[str], slot: dict[str, str]) -> list[str]:
     """``words`` with each value word replaced by its slot (``slot`` empty: unchanged)."""
     return [slot.get(w, w) for w in words] if slot else words
+
+
+def value_runs(values: list[list[str]]) -> list[tuple[tuple[str, ...], str]]:
+    """Each field's (non-empty) value words and its slot, longest first (ties: the first field)."""
+    runs = [(tuple(words), f"<value {f}>") for f, words in enumerate(values) if words]
+    return sorted(runs, key=lambda run: -len(run[0]))
+
+
+def slotted_runs(words: list[str], runs: list[tuple[tuple[str, ...], str]]) -> list[str]:
+    """``words`` with each whole run of a value's words, in order, replaced by that field's slot."""
+    if not runs:
+        return words
+    out: list[str] = []
+    i = 0
+    while i < len(words):
+        run = next((r for r in runs if tuple(words[i:i + len(r[0])]) == r[0]), None)
+        if run is None:
+            out.append(words[i])
+            i += 1
+        else:
+            out.extend(run[1] for _ in run[0])
+            i += len(run[0])
+    return out
+
+
+class Slots:
+    """The value slots of one observation (``QWebConfig.value_slots``): which words are embedded as a field's slot.
+
+    Per word (``whole`` False): every word of a value, wherever it occurs. Whole (``whole_value_slots``):
+    only a run of all of a value's words, in order; an element's overlap words are slots only where
+    one of its attributes holds such a run, so the handle "ivan22" keeps "22" when the value is
+    "carter22". ``fold``: overlap words are matched in lower case (``QWebConfig.fold_matches``).
+    """
+
+    def __init__(self, values: list[list[str]], on: bool, whole: bool, fold: bool) -> None:
+        self.slot = value_slots(values) if on else {}
+        # The overlap words are folded: the first field's slot wins.
+        self.overlap_slot = {w.lower(): s for w, s in reversed(self.slot.items())} if fold else self.slot
+        self.runs = value_runs(values) if on and whole else None
+        self.run_words = [tuple(w.lower() for w in r) if fold else r for r, _ in self.runs or ()]
+        self.plain: list[int] = []
+
+    def words(self, words: list[str]) -> list[str]:
+        """``words`` as embedded."""
+        return slotted_runs(words, self.runs) if self.runs is not None else slotted(words, self.slot)
+
+    def add_overlaps(self, start: int, end: int, matched: list[list[str]]) -> None:
+        """Overlap entries ``start:end`` are one element's, whose attributes' matched words are ``matched``."""
+        if self.runs is not None and all(field_within(tuple(words), self.run_words) < 0 for words in matched):
+            self.plain.extend(range(start, end))
+
+    def overlaps(self, words: list[str]) -> list[str]:
+        """The overlap words as embedded."""
+        out = list(slotted(words, self.overlap_slot))
+        for j in self.plain:
+            out[j] = words[j]
+        return out

@@ -183,6 +183,31 @@ def test_value_slots_embed_a_named_word_as_its_field_not_as_itself() -> None:
     assert "<value 0>" in vocab.to_dict()["words"] and "<value 0>" not in plain_vocab.to_dict()["words"]
 
 
+def test_whole_value_slots_give_the_slot_only_to_a_whole_run_of_the_value() -> None:
+    # social-media-all: "@carter22" is tokenised "carter", "22"; per word, another user's "@ivan22"
+    # and the display name "Carter Nakamura" held the slot too, and a dev seed's remaining
+    # failures pressed such posts' buttons. Whole, only the run "carter 22" is the slot.
+    per_word = dataclasses.replace(CONFIG, value_slots=True)
+    whole = dataclasses.replace(per_word, whole_value_slots=True)
+    els = [element(0, tag="div", leaf=0, id="feed"), element(1, 0, 1, tag="span", text="@carter22"),
+           element(2, 0, 1, tag="span", text="@ivan22"), element(3, 0, 1, tag="span", text="Carter Nakamura"),
+           element(4, 0, 1, tag="button", text="Retweet")]
+    obs = observation([("button", "retweet"), ("user", "carter22")], els)
+    text = ATTRIBUTES.index("text")
+    for config, slotted_elements in ((per_word, {1, 2, 3}), (whole, {1})):
+        vocab = Vocabulary(1000)
+        enc = encode_observation(obs, vocab, config)
+        slot = vocab.ids(["<value 1>"], grow=False)[0]
+        holds = {i for i in range(5) if slot in enc.element_tokens[i, text].tolist()}
+        assert holds == slotted_elements, config
+        assert enc.element_tokens[1, text, :2].tolist() == [slot, slot]
+        overlap = {int(i): [] for i in enc.overlap_pos[:, 0]}
+        for (i, _), tok in zip(enc.overlap_pos.tolist(), enc.overlap_token.tolist(), strict=True):
+            overlap[i].append(tok)
+        assert {i for i, toks in overlap.items() if slot in toks} == slotted_elements
+        assert enc.element_tokens[4, text, 0] == vocab.ids(["<value 0>"], grow=False)[0]  # a one-word value: as before
+
+
 def test_fold_matches_lets_a_word_match_in_any_case_while_slots_keep_it() -> None:
     # Official social-media-all: the instruction says "Share", the button's only word is its class
     # "share"; with keep_case alone no word matched. Folded, the matches see it, and the value
