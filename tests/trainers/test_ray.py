@@ -40,8 +40,9 @@ def ray_trainer(out, steps, seed=0, sets=(), **ray_options):
 
 # The recipe this test learns with, pinned here: the preset's own schedule moves with its versions
 # (version 3 runs at book-flight's pace: an update every 4 steps, its stop counted only from 6k).
-# Constant 1e-3, an update every step, 20-episode evaluations every 500 steps, stopping at two 100%s.
-PINNED_RECIPE = ("dqn.train_freq=1", "dqn.num_envs=1", "dqn.eval_interval=500", "dqn.eval_episodes=20",
+# Constant 1e-3, an update every step, 50-episode evaluations every 500 steps, stopping at two 100%s
+# (with 20-episode evaluations a policy near 90% could pass two of them: best.pt read 86% on the test block).
+PINNED_RECIPE = ("dqn.train_freq=1", "dqn.num_envs=1", "dqn.eval_interval=500", "dqn.eval_episodes=50",
                  "dqn.stop_start=0", "dqn.final_learning_rate=0", "dqn.lr_decay_start=0", "dqn.lr_decay_steps=0")
 
 
