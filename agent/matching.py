@@ -135,10 +135,11 @@ def slotted_runs(words: list[str], runs: list[tuple[tuple[str, ...], str]]) -> l
     """``words`` with each whole run of a value's words, in order, replaced by that field's slot."""
     if not runs:
         return words
+    firsts = {r[0][0] for r in runs}
     out: list[str] = []
     i = 0
     while i < len(words):
-        run = next((r for r in runs if tuple(words[i:i + len(r[0])]) == r[0]), None)
+        run = next((r for r in runs if tuple(words[i:i + len(r[0])]) == r[0]), None) if words[i] in firsts else None
         if run is None:
             out.append(words[i])
             i += 1

@@ -163,8 +163,9 @@
   }
 
   function stepRows(action, opts) {
-    const clock = window.__qwebClock;
-    const settleMs = opts && opts.settle_ms > 0 && clock && typeof clock.settle === 'function' ? opts.settle_ms : 0;
+    // Only a task with a settle time reads the page's clock object (user forms never do).
+    const clock = opts && opts.settle_ms > 0 ? window.__qwebClock : null;
+    const settleMs = clock && typeof clock.settle === 'function' ? opts.settle_ms : 0;
     const mark = settleMs ? clock.mark() : 0;
     let invalid = null;
     try {
