@@ -2,7 +2,8 @@
 
 Usage: python benchmarks/time_to_success.py PRESET --seeds 0 1 2 [--threshold 0.99] [--episodes 100]
                                             [--against COMMIT | --compare-set TABLE.KEY=VALUE ...]
-                                            [--set TABLE.KEY=VALUE ...] [--runs runs/tts] [--out results/time_to_success]
+                                            [--against-limit SECONDS] [--set TABLE.KEY=VALUE ...]
+                                            [--runs runs/tts] [--out results/time_to_success]
 
 For each training seed the preset trains to its own steps (``qweb train --preset PRESET --seed S``,
 continued when the folder already holds the run). Read from the run's ``metrics.jsonl``: the env
@@ -13,6 +14,9 @@ evaluated once on the test block, by the same tree that trained it.
 ``--against COMMIT`` trains the same preset and seeds with that commit too (a ``git worktree``),
 old and new alternating seed by seed on this machine, so a speed-up is a ratio of one run: the
 ratio of the mean wall-clock to the threshold (and of the mean wall-clock of the whole run).
+``--against-limit SECONDS`` stops the old side's training after that much wall-clock (an old recipe
+that needs hours): a seed stopped before the threshold reads "not reached within SECONDS", is not
+tested, and the speed-up to the threshold is then a lower bound (SECONDS over the new mean).
 ``--compare-set`` does the same for a variant of the preset in this tree: the preset as it is, then
 with those ``--set`` items, alternating. ``--set`` changes both sides (a shorter run, say).
 Writes ``OUT/<preset>.json`` (every seed's figures) and ``OUT/<preset>.md``.
@@ -23,6 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -48,11 +53,22 @@ def tree_for(commit: str | None, runs: Path) -> Path:
     return tree
 
 
-def qweb(tree: Path, *args: str) -> subprocess.CompletedProcess:
-    """``qweb ARGS`` run by the code of ``tree`` (its own command-line module, whichever layout it has)."""
+def qweb(tree: Path, *args: str, limit: float | None = None) -> subprocess.CompletedProcess | None:
+    """``qweb ARGS`` run by the code of ``tree`` (its own command-line module, whichever layout it has).
+
+    None when ``limit`` seconds passed first: the command and its browsers were killed.
+    """
     module = "trainers.cli.main" if (tree / "trainers" / "cli" / "main.py").exists() else "trainers.cli"
     env = {**os.environ, "PYTHONPATH": str(tree)}
-    return subprocess.run([sys.executable, "-m", module, *args], cwd=tree, env=env, capture_output=True, text=True)
+    proc = subprocess.Popen([sys.executable, "-m", module, *args], cwd=tree, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        out, err = proc.communicate(timeout=limit)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        return None
+    return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
 
 
 def first_reaching(metrics: Path, threshold: float) -> dict | None:
@@ -64,11 +80,40 @@ def first_reaching(metrics: Path, threshold: float) -> dict | None:
     return None
 
 
+def stopped_seed(out: Path, seed: int, threshold: float, limit: float) -> dict:
+    """A seed whose training ``limit`` stopped: what its metrics (every stage's) reached by then."""
+    rows = [json.loads(x) for m in sorted(out.rglob("metrics.jsonl")) for x in m.read_text().splitlines()]
+    evals = [r["eval/success_rate"] for r in rows if "eval/success_rate" in r]
+    hits = [r for r in rows if r.get("eval/success_rate", -1.0) >= threshold]
+    reached = {"step": hits[0]["global_step"], "seconds": hits[0].get("time/wall_seconds")} if hits else None
+    return {"seed": seed, "reached": reached, "stopped_after_seconds": limit,
+            "env_steps": max((r.get("global_step", 0) for r in rows), default=0),
+            "best_validation": max(evals, default=None), "train_seconds": limit, "test_success": None,
+            "test_episodes": []}
+
+
 def run_seed(tree: Path, preset: str, seed: int, out: Path, threshold: float, episodes: int,
-             sets: list[str] = ()) -> dict:
-    """Train one seed with ``tree``'s code (continued when its folder holds the run), then test best.pt once."""
+             sets: list[str] = (), limit: float | None = None) -> dict:
+    """Train one seed with ``tree``'s code (continued when its folder holds the run), then test best.pt once.
+
+    With ``limit``, training is stopped after that many seconds (not resumed when run again).
+    """
+    stopped = out / "stopped.json"
+    if stopped.exists():
+        return json.loads(stopped.read_text())
     if (out / "summary.json").exists():
         pass  # trained already: read it
+    elif limit is not None:
+        if out.exists():
+            raise SystemExit(f"time_to_success: {out} holds an unfinished run; a limited run starts afresh")
+        r = qweb(tree, "train", "--preset", preset, "--seed", str(seed), "--out", str(out), "--no-progress",
+                 *(x for s in sets for x in ("--set", s)), limit=limit)
+        if r is None:
+            row = stopped_seed(out, seed, threshold, limit)
+            stopped.write_text(json.dumps(row, indent=1))
+            return row
+        if r.returncode:
+            raise SystemExit(f"time_to_success: training {out} failed:\n{r.stderr[-2000:]}")
     elif (out / "checkpoint.pt").exists():
         r = qweb(tree, "train", "--out", str(out), "--resume", "--no-progress")
         if r.returncode:
@@ -106,15 +151,21 @@ def ratio(old: float | None, new: float | None) -> float | None:
 
 
 def summarise(rows: list[dict]) -> dict:
-    """Mean figures over seeds; the time to the threshold over the seeds that reached it."""
+    """Mean figures over seeds; the time to the threshold over the seeds that reached it.
+
+    A seed stopped by the limit before the threshold counts its limit as a lower bound (``stopped``).
+    """
     reached = [r["reached"] for r in rows if r["reached"]]
-    return {"seeds": len(rows), "reached": len(reached),
+    tested = [r["test_success"] for r in rows if r["test_success"] is not None]
+    stopped = [r for r in rows if r.get("stopped_after_seconds") and not r["reached"]]
+    return {"seeds": len(rows), "reached": len(reached), "stopped": len(stopped),
             "mean_steps_to_threshold": mean([r["step"] for r in reached]),
             "mean_seconds_to_threshold": mean([r["seconds"] for r in reached]),
+            "min_seconds_to_threshold": mean([*(r["seconds"] for r in reached),
+                                             *(r["stopped_after_seconds"] for r in stopped)]) if stopped else None,
             "mean_train_seconds": mean([r["train_seconds"] for r in rows]),
-            "mean_test_success": mean([r["test_success"] for r in rows]),
-            "min_test_success": min(r["test_success"] for r in rows),
-            "max_test_success": max(r["test_success"] for r in rows)}
+            "mean_test_success": mean(tested), "min_test_success": min(tested, default=None),
+            "max_test_success": max(tested, default=None)}
 
 
 def table(result: dict) -> str:
@@ -127,19 +178,28 @@ def table(result: dict) -> str:
     for label, part in result["trees"].items():
         for r in part["per_seed"]:
             hit = r["reached"] or {}
-            lines.append(f"| {label} | {r['seed']} | {hit.get('step', 'not reached')} | {hit.get('seconds', '')} | "
-                         f"{r['train_seconds']:.0f} | {r['test_success']:.2f} |")
+            missed = (f"not reached within {r['stopped_after_seconds']:.0f} s (best validation "
+                      f"{r['best_validation']}, {r['env_steps']} steps)" if r.get("stopped_after_seconds") else "not reached")
+            test = "not tested" if r["test_success"] is None else f"{r['test_success']:.2f}"
+            lines.append(f"| {label} | {r['seed']} | {hit.get('step', missed)} | {hit.get('seconds', '')} | "
+                         f"{r['train_seconds']:.0f} | {test} |")
     lines.append("")
     for label, part in result["trees"].items():
         s = part["summary"]
         steps, secs = s["mean_steps_to_threshold"], s["mean_seconds_to_threshold"]
-        lines.append(f"- {label}: reached on {s['reached']} of {s['seeds']} seeds; mean to threshold "
+        test = ("no seed tested" if s["mean_test_success"] is None else f"test success mean {s['mean_test_success']:.3f} "
+                f"(min {s['min_test_success']:.2f}, max {s['max_test_success']:.2f})")
+        stopped = f" ({s['stopped']} stopped by the limit first)" if s.get("stopped") else ""
+        lines.append(f"- {label}: reached on {s['reached']} of {s['seeds']} seeds{stopped}; mean to threshold "
                      f"{'-' if steps is None else f'{steps:.0f}'} steps, {'-' if secs is None else f'{secs:.1f}'} s; mean run "
-                     f"{s['mean_train_seconds']:.0f} s; test success mean {s['mean_test_success']:.3f} "
-                     f"(min {s['min_test_success']:.2f}, max {s['max_test_success']:.2f})")
+                     f"{s['mean_train_seconds']:.0f} s; {test}")
     if "ratio" in result:
+        ratio_ = result["ratio"]
+        to = (f"at least {ratio_['to_threshold_at_least']}x to the threshold (a lower bound: the limit stopped the "
+              "old side first)" if ratio_.get("to_threshold_at_least") else f"{ratio_['to_threshold']}x to the threshold")
+        run = f"at least {ratio_['run']}x" if ratio_.get("to_threshold_at_least") else f"{ratio_['run']}x"
         lines.append(f"- speed-up of the second over {result['against']}, same run, alternating: "
-                     f"{result['ratio']['to_threshold']}x to the threshold, {result['ratio']['run']}x for the whole run")
+                     f"{to}, {run} for the whole run")
     return "\n".join(lines) + "\n"
 
 
@@ -151,6 +211,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--episodes", type=int, default=100, help="test episodes per seed (default: 100)")
     which = ap.add_mutually_exclusive_group()
     which.add_argument("--against", metavar="COMMIT", help="also train with COMMIT's code, alternating seed by seed")
+    ap.add_argument("--against-limit", type=float, metavar="SECONDS",
+                    help="stop the old side's training after this much wall-clock (the ratio becomes a lower bound)")
     which.add_argument("--compare-set", action="append", default=[], metavar="TABLE.KEY=VALUE",
                        help="also train the preset with these keys changed, alternating seed by seed")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="TABLE.KEY=VALUE",
@@ -158,6 +220,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs", default="runs/tts")
     ap.add_argument("--out", default="results/time_to_success")
     args = ap.parse_args(argv)
+    if args.against_limit is not None and not args.against:
+        ap.error("--against-limit needs --against")
     runs = Path(args.runs)
     # label: (code, --set items, folder); the old (or plain) side first, then the new, each seed
     sides = {"this tree": (ROOT, args.sets, "head")}
@@ -172,9 +236,10 @@ def main(argv: list[str] | None = None) -> int:
     for seed in args.seeds:
         for label, (tree, sets, name) in sides.items():
             folder = runs / name / args.preset / f"seed-{seed}"
-            row = run_seed(tree, args.preset, seed, folder.resolve(), args.threshold, args.episodes, sets)
+            limit = args.against_limit if label == args.against else None
+            row = run_seed(tree, args.preset, seed, folder.resolve(), args.threshold, args.episodes, sets, limit)
             per_tree[label].append(row)
-            print(f"{label} seed {seed}: threshold at {row['reached']}, test {row['test_success']:.3f}", flush=True)
+            print(f"{label} seed {seed}: threshold at {row['reached']}, test {row['test_success']}", flush=True)
     result = {"preset": args.preset, "threshold": args.threshold, "episodes": args.episodes, "machine": machine(),
               "command": "python benchmarks/time_to_success.py " + " ".join(argv if argv is not None else sys.argv[1:]),
               "trees": {k: {"summary": summarise(v), "per_seed": v} for k, v in per_tree.items()}}
@@ -184,6 +249,10 @@ def main(argv: list[str] | None = None) -> int:
         result["against"] = old_label
         result["ratio"] = {"to_threshold": ratio(old["mean_seconds_to_threshold"], new["mean_seconds_to_threshold"]),
                            "run": ratio(old["mean_train_seconds"], new["mean_train_seconds"])}
+        if old["stopped"]:
+            result["ratio"]["to_threshold"] = None
+            result["ratio"]["to_threshold_at_least"] = ratio(old["min_seconds_to_threshold"],
+                                                             new["mean_seconds_to_threshold"])
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     stem = args.preset.replace("/", "__") + (f"__vs_{args.against}" if args.against else "") + (
