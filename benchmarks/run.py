@@ -27,7 +27,7 @@ import numpy as np
 from browser_env import env_id
 from trainers.evaluation.bench import machine
 from trainers.evaluation.experiment import evaluate_greedy, read_run
-from trainers.presets import load_preset
+from trainers.presets import load_preset, preset_header
 from trainers.run.integrity import file_sha256
 from trainers.run.seeding import test_seed
 
@@ -117,11 +117,12 @@ def table_lines(rows: list[dict]) -> list[str]:
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for row in rows:
         s = row["summary"]
-        now = load_preset(row["preset"]).version if "version" in row else None
+        header = preset_header(row["preset"])
+        now = header[0] if header and "version" in row else None
         older = f" (version {row['version']}; the file is now {now})" if now not in (None, row.get("version")) else ""
         cells = [f"`{row['preset']}`{older}", row["task"], f"{100 * s['mean']:.1f} ({100 * s['min']:.0f}-{100 * s['max']:.0f})",
                  str(s["seeds"]) if s["seeds"] >= 3 else f"{s['seeds']} seed{'s' if s['seeds'] > 1 else ''} so far",
-                 row.get("paper") or load_preset(row["preset"]).paper]
+                 row.get("paper") or (header[1] if header else "")]
         if with_iqm:
             cells.append(f"{100 * s['iqm']:.1f} ({100 * s['iqm_ci95'][0]:.1f}-{100 * s['iqm_ci95'][1]:.1f})"
                          if "iqm" in s else "")

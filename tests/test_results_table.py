@@ -50,6 +50,22 @@ def test_the_table_gives_mean_and_spread_and_says_when_a_row_has_fewer_than_thre
     assert "IQM" not in lines[0]  # no row has the 5 seeds an IQM needs
 
 
+def test_the_table_reads_a_preset_edited_since_with_a_key_this_code_lacks_or_removed(run_py, monkeypatch):
+    import trainers.presets as presets
+
+    edited = {"version": 3, "paper": "77", "run": {"task": "a"}, "dqn": {"a_key_from_the_future": 1}}
+    read = presets._read
+    monkeypatch.setattr(presets, "_read", lambda name: edited if name == "a/new" else read(name))
+    with pytest.raises(presets.PresetError):
+        presets.load_preset("a/new")  # what the table used to call: the rewrite failed at the end of a run
+    rows = [{**row("a/new", [1.0], paper=""), "version": 2}, {**row("gone/qweb", [0.5], paper=""), "version": 1}]
+    for r in rows:
+        r["summary"] = run_py.summarise(r["per_seed"])
+    lines = run_py.table_lines(rows)
+    assert lines[2].startswith("| `a/new` (version 2; the file is now 3) | a | 100.0 (100-100) | 1 seed so far | 77 |")
+    assert lines[3].startswith("| `gone/qweb` | gone | 50.0 (50-50) | 1 seed so far |  |")
+
+
 def test_the_readme_table_is_replaced_between_its_markers_and_nothing_else(run_py, tmp_path):
     readme = tmp_path / "README.md"
     readme.write_text(f"intro\n{run_py.BEGIN}\nold table\n{run_py.END}\noutro\n")

@@ -162,6 +162,20 @@ def _raw(name: str, depth: int = 0) -> dict[str, Any]:
     return merged
 
 
+def preset_header(name: str) -> tuple[int, str] | None:
+    """A preset's version and paper figure, read without checking its tables; None when no such preset.
+
+    A results table reads the presets as they are now; one edited with a key the running code lacks,
+    or renamed, must not stop the table from being written.
+    """
+    try:
+        data = _raw(name)
+    except PresetError:
+        return None
+    version = data.get("version", 1)
+    return (version if isinstance(version, int) else 1), str(data.get("paper", ""))
+
+
 def parse_override(text: str) -> tuple[str, str, Any]:
     """``table.key=value`` (``--set``) as ``(table, key, value)``; the value is read as TOML."""
     lhs, sep, rhs = text.partition("=")
