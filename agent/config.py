@@ -52,6 +52,11 @@ class QWebConfig:
     whole_value_slots: bool = False
     """With value_slots, page words become the slot only where all the value's words run in order ("ivan22" keeps "22")."""
 
+    month_numbers: bool = False
+    """A month's name or abbreviation reads with its number after it, in instruction and page ("October" is "october 10")."""
+    number_ranks: bool = False
+    """Each element also carries whether its number is the least / the greatest of its tag and class (``agent.numbers``)."""
+
     def __post_init__(self) -> None:
         """Reject sizes the network cannot use, before anything is built.
 

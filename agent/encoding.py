@@ -15,6 +15,7 @@ import numpy as np
 import torch
 
 from agent.matching import N_SIMILARITIES, SIMILARITIES, Matches, Slots, field_within, match_words
+from agent.numbers import number_ranks, with_month_numbers
 from agent.vocab import Vocabulary, tokenize
 from browser_env.elements import ELEMENT_ATTRIBUTES, takes_text
 from browser_env.elements import TEXT_INPUT_TYPES as TEXT_INPUT_TYPES  # re-exported for agent.encoding users
@@ -34,8 +35,8 @@ N_SHALLOW = 2 * len(ATTRIBUTES) * N_SIMILARITIES
 
 
 def flag_count(config: QWebConfig) -> int:
-    """Flag features per element under ``config``: N_FLAGS, then "acted" with ``config.acted_flag``."""
-    return N_FLAGS + int(config.acted_flag)
+    """Flag features per element: N_FLAGS, "acted" with ``acted_flag``, "least" and "greatest" with ``number_ranks``."""
+    return N_FLAGS + int(config.acted_flag) + 2 * int(config.number_ranks)
 
 
 def shallow_feature_index(part: str, attribute: str, similarity: str) -> int:
@@ -197,9 +198,10 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
     # fold_matches: words are embedded as written, but match the instruction's in any case (the
     # instruction's "Share" and a button whose only word is its class "share").
     fold = config.keep_case and config.fold_matches
-    matches = Matches(tuple(obs["fields"]), n_tok, config.keep_case and not fold)
+    words_of = (lambda text, case: with_month_numbers(tokenize(text, case))) if config.month_numbers else tokenize
+    matches = Matches(tuple(obs["fields"]), n_tok, config.keep_case and not fold, words_of)
     keys, values = (matches.keys, matches.values) if not fold else (
-        [tokenize(str(f[part]), True) for f in obs["fields"]] for part in ("key", "value"))
+        [words_of(str(f[part]), True) for f in obs["fields"]] for part in ("key", "value"))
     key_tokens = np.zeros((n_fields, ft), dtype=id_dtype)
     value_tokens = np.zeros((n_fields, ft), dtype=id_dtype)
     # value_slots: a value's words are embedded as their field's slot wherever they occur, so a
@@ -222,13 +224,14 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
     refs: list[int] = [int(el["ref"]) for el in elements]
     index_of = {r: i for i, r in enumerate(refs)}
     parent = np.array([index_of.get(int(el["parent"]), -1) for el in elements], dtype=np.int16)
+    ranks = number_ranks(elements) if config.number_ranks else None
     for i, el in enumerate(elements):
         interactive, text_like = str(el.get("tag", "")) in INTERACTIVE_TAGS, takes_text(el)
         flags[i] = [int(bool(el.get(k, 0))) for k in FLAGS] + [interactive, text_like] + (
-            [int(bool(el.get("acted", 0)))] if config.acted_flag else [])
+            [int(bool(el.get("acted", 0)))] if config.acted_flag else []) + ([*ranks[i]] if ranks is not None else [])
         allowed[i] = bool(el.get("visible", 1)) and (bool(el.get("leaf", 0)) or interactive)
         typeable[i] = text_like
-        attributes = [tokenize(str(el.get(name, "")), config.keep_case) for name in ATTRIBUTES]
+        attributes = [words_of(str(el.get(name, "")), config.keep_case) for name in ATTRIBUTES]
         matched = match_words(attributes, fold, matches.all_words if config.join_matches else None)
         value_words = tuple(matched[ATTRIBUTES.index("value")])
         if value_words and value_words in field_values:

@@ -8,6 +8,7 @@ value an element holds, and the value slots. ``agent.encoding`` turns these into
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from agent.vocab import tokenize
@@ -32,10 +33,11 @@ def similarities(part: set[str], part_seq: tuple[str, ...], attr: set[str],
 class Matches:
     """Word matches of one observation's elements with its instruction fields (sparse lists)."""
 
-    def __init__(self, fields: tuple[dict[str, Any], ...], n_tok: int, keep_case: bool = False) -> None:
+    def __init__(self, fields: tuple[dict[str, Any], ...], n_tok: int, keep_case: bool = False,
+                 words_of: Callable[[str, bool], list[str]] = tokenize) -> None:
         self.n_tok = n_tok
-        self.keys = [tokenize(str(f["key"]), keep_case) for f in fields]
-        self.values = [tokenize(str(f["value"]), keep_case) for f in fields]
+        self.keys = [words_of(str(f["key"]), keep_case) for f in fields]
+        self.values = [words_of(str(f["value"]), keep_case) for f in fields]
         # Per field: ((key set, key sequence), (value set, value sequence)).
         self.parts = [((set(k), tuple(k)), (set(v), tuple(v))) for k, v in zip(self.keys, self.values, strict=True)]
         self.field_words = [set(k) | set(v) for k, v in zip(self.keys, self.values, strict=True)]

@@ -239,6 +239,8 @@ def test_book_flight_is_bookable_within_its_steps_and_reports_its_potential(brow
     # the date picked on the calendar, the results of that search; the right flight is the reward.
     import re
 
+    from agent.numbers import number_ranks
+
     env = browser_env.make_env("miniwob:book-flight")
     months = ["January", "February", "March", "April", "May", "June", "July", "August", "September", "October",
               "November", "December"]
@@ -272,6 +274,11 @@ def test_book_flight_is_bookable_within_its_steps_and_reports_its_potential(brow
         minutes = [int(h) * 60 + int(m) for h, m in (re.findall(r"\d+", e["text"]) for e in obs["elements"]
                                                      if e["class"] == "time-duration")]
         best = (min(flights) if want["criterion"] == "cheapest" else flights[minutes.index(min(minutes))])[1]
+        # model.number_ranks: the least price and the least duration carry the "least" flag, as the page shows them
+        ranks = number_ranks(list(obs["elements"]))
+        durations = [i for i, e in enumerate(obs["elements"]) if e["class"] == "time-duration"]
+        assert {i for _, i in flights if ranks[i][0]} == {i for p, i in flights if p == min(flights)[0]}
+        assert {i for i in durations if ranks[i][0]} == {durations[k] for k, m in enumerate(minutes) if m == min(minutes)}
         reward, terminated, info = act(lambda e: e is obs["elements"][best])
         assert (reward, terminated, info["success"]) == (1.0, True, True)
         assert len(seen) <= env.unwrapped.max_steps + 1
