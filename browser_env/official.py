@@ -93,9 +93,28 @@ _MADE_DETERMINISTIC = {
 _CONTINUOUS = ("bisect-angle", "circle-center")
 _UTTERANCE_WORDS = ("email-inbox-forward-nl", "email-inbox-forward-nl-turk", "email-inbox-nl-turk")
 """Tasks whose package extractor never gives a field (natural-language instructions, by design):
-their instruction is the utterance's words, each its own field (``word 1`` ... ``word 12``), so the
+their instruction is the utterance's words, each its own field (``word 1`` ... ``word 8``), so the
 encoder reads them like any field and Type can type any one word (a name, say)."""
-UTTERANCE_WORD_FIELDS = 12
+UTTERANCE_WORD_FIELDS = 8
+"""The most word fields: the general preset's network reads 8 fields (``model.max_fields``). Of the 100
+test-block instructions of each -nl task (forward-nl, forward-nl-turk, nl-turk), 51, 52 and 48 were
+longer: their function words went; of those, 0, 18 and 23 lost their role words too, and 0, 0 and 3
+words beyond the 8th."""
+_FUNCTION_WORDS = frozenset("the a an and or it its that this these them their there please then me you your i my "
+                            "his her our is are be can could would will need needs".split())
+"""Words dropped from a long utterance first; then, if it is still too long, ``_ROLE_WORDS``."""
+_ROLE_WORDS = frozenset("to from by for of in on with at as".split())
+
+
+def utterance_words(utterance: str, most: int = UTTERANCE_WORD_FIELDS) -> list[str]:
+    """The words of ``utterance`` that fit ``most`` fields, in order: all of them when they fit, else
+    without function words, else without role words ("to", "from") too, else the first ``most``."""
+    words = re.findall(r"[^\s.,;:!?\"']+(?:'[^\s.,;:!?\"']+)?", utterance)
+    for drop in (_FUNCTION_WORDS, _FUNCTION_WORDS | _ROLE_WORDS):
+        if len(words) <= most:
+            break
+        words = [w for w in words if w.lower() not in drop]
+    return words[:most]
 POTENTIAL_TASKS = ("social-media-all", "book-flight", "book-flight-nodelay")
 """Official tasks whose potential (reward augmentation) qweb reads from the page's DOM (js/miniwob_adapter.js
 POTENTIALS); every other official page has no goal items and reports 0."""
@@ -122,8 +141,7 @@ class PackageFields:
         from miniwob.fields import get_field_extractor
 
         if self.task in _UTTERANCE_WORDS:
-            words = re.findall(r"[^\s.,;:!?\"']+(?:'[^\s.,;:!?\"']+)?", utterance)
-            return [(f"word {i + 1}", w) for i, w in enumerate(words[:UTTERANCE_WORD_FIELDS])]
+            return [(f"word {i + 1}", w) for i, w in enumerate(utterance_words(utterance))]
         try:
             pairs = get_field_extractor(self.task)(utterance)
         except ValueError as exc:
@@ -230,8 +248,8 @@ def _spec(name: str, root: Path, package_flags: dict[str, bool]) -> TaskSpec:
         page=page_path(name),
         root=root,
         description=doc.get("description", "") or f"official MiniWoB++ task {name}",
-        instruction=(f"the utterance's words, one field each (at most {UTTERANCE_WORD_FIELDS}): the package's extractor "
-                     "gives none" if name in _UTTERANCE_WORDS else
+        instruction=(f"the utterance's words, one field each (at most {UTTERANCE_WORD_FIELDS}, function words dropped "
+                     "first): the package's extractor gives none" if name in _UTTERANCE_WORDS else
                      "fields from the package's extractor: " + (doc.get("utterance fields", "") or "(none)")),
         success="the page's raw reward is 1 (no time decay); any other end is a failure",
         # Long enough for the task's fields plus a closing click; the page's own

@@ -161,8 +161,14 @@ def test_a_natural_language_task_reads_the_utterance_words_as_fields():
     fields = spec.fields_from_utterance("Send Jaime the email from Kellia.")
     assert fields == [("word 1", "Send"), ("word 2", "Jaime"), ("word 3", "the"), ("word 4", "email"),
                       ("word 5", "from"), ("word 6", "Kellia")]
-    assert spec.max_fields == 12 and spec.max_steps == get_task("miniwob:email-inbox").max_steps
-    assert len(spec.fields_from_utterance(" ".join(["w"] * 20))) == 12
+    assert spec.max_fields == 8 and spec.max_steps == get_task("miniwob:email-inbox").max_steps
+    assert len(spec.fields_from_utterance(" ".join(["w"] * 20))) == 8
+    # too long for the general network's 8 fields: the function words go first, then "to", "by", ...
+    long = "Search for an email written by Shayne and send that email to Natalee."
+    assert [v for _, v in spec.fields_from_utterance(long)] == ["Search", "email", "written", "Shayne", "send",
+                                                                "email", "Natalee"]
+    mine = "I need you to Mark all the emails from or by Sharai and mark them as important."
+    assert [v for _, v in spec.fields_from_utterance(mine)] == ["Mark", "all", "emails", "Sharai", "mark", "important"]
 
 
 @pytest.mark.browser
@@ -172,8 +178,8 @@ def test_a_page_whose_utterance_is_an_object_gives_its_sentence_only(browser):
         obs, _ = env.reset(seed=5)
         assert isinstance(obs["utterance"], str) and obs["utterance"].endswith(".")  # not the page's {utterance, fields}
         assert env.observation_space["utterance"].contains(obs["utterance"])
-        words = [f["value"] for f in obs["fields"]]
-        assert words and " ".join(words) in obs["utterance"].replace(".", "")
+        words, said = [f["value"] for f in obs["fields"]], iter(obs["utterance"].replace(".", "").split())
+        assert words and all(w in said for w in words)  # the utterance's words in order (function words may go)
     finally:
         env.close()
 
