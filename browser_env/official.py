@@ -107,8 +107,11 @@ _ROLE_WORDS = frozenset("to from by for of in on with at as".split())
 
 
 def utterance_words(utterance: str, most: int = UTTERANCE_WORD_FIELDS) -> list[str]:
-    """The words of ``utterance`` that fit ``most`` fields, in order: all of them when they fit, else
-    without function words, else without role words ("to", "from") too, else the first ``most``."""
+    """The words of ``utterance`` that fit ``most`` fields, in order.
+
+    All of them when they fit, else without function words, else without role words ("to", "from")
+    too, else the first ``most``.
+    """
     words = re.findall(r"[^\s.,;:!?\"']+(?:'[^\s.,;:!?\"']+)?", utterance)
     for drop in (_FUNCTION_WORDS, _FUNCTION_WORDS | _ROLE_WORDS):
         if len(words) <= most:
