@@ -2,7 +2,7 @@
 
 Usage: python benchmarks/time_to_success.py PRESET --seeds 0 1 2 [--threshold 0.99] [--episodes 100]
                                             [--against COMMIT | --compare-set TABLE.KEY=VALUE ...]
-                                            [--against-limit SECONDS] [--set TABLE.KEY=VALUE ...]
+                                            [--against-preset NAME] [--against-limit SECONDS] [--set TABLE.KEY=VALUE ...]
                                             [--runs runs/tts] [--out results/time_to_success]
 
 For each training seed the preset trains to its own steps (``qweb train --preset PRESET --seed S``,
@@ -14,12 +14,15 @@ evaluated once on the test block, by the same tree that trained it.
 ``--against COMMIT`` trains the same preset and seeds with that commit too (a ``git worktree``),
 old and new alternating seed by seed on this machine, so a speed-up is a ratio of one run: the
 ratio of the mean wall-clock to the threshold (and of the mean wall-clock of the whole run).
+``--against-preset NAME`` trains that preset on the old side instead (a goal whose preset the old
+commit did not have: ``click-button/se`` against the old ``click-button/qweb``).
 ``--against-limit SECONDS`` stops the old side's training after that much wall-clock (an old recipe
 that needs hours): a seed stopped before the threshold reads "not reached within SECONDS", is not
 tested, and the speed-up to the threshold is then a lower bound (SECONDS over the new mean).
 ``--compare-set`` does the same for a variant of the preset in this tree: the preset as it is, then
 with those ``--set`` items, alternating. ``--set`` changes both sides (a shorter run, say).
-Writes ``OUT/<preset>.json`` (every seed's figures) and ``OUT/<preset>.md``.
+Writes ``OUT/<preset>.json`` (every seed's figures) and ``OUT/<preset>.md``, and rebuilds ``OUT/README.md``:
+one line per comparison in OUT, its ratio beside it.
 """
 
 from __future__ import annotations
@@ -203,6 +206,42 @@ def table(result: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def index_line(name: str, result: dict) -> str | None:
+    """One comparison's row of the index (None for a run without a second side)."""
+    if "ratio" not in result:
+        return None
+    (old_label, old), (new_label, new) = result["trees"].items()
+    r = result["ratio"]
+
+    def side(label: str, part: dict) -> str:
+        s, preset = part["summary"], part.get("preset", result["preset"])
+        secs = s["mean_seconds_to_threshold"]
+        at = (f"{secs:.0f} s" if secs is not None else
+              f"not within {s['min_seconds_to_threshold']:.0f} s" if s.get("min_seconds_to_threshold") else "not reached")
+        test = "" if s["mean_test_success"] is None else f", test {100 * s['mean_test_success']:.0f}%"
+        return f"{label} `{preset}`: {at}{test}"
+
+    to = (f"at least {r['to_threshold_at_least']}x" if r.get("to_threshold_at_least") else
+          f"{r['to_threshold']}x" if r.get("to_threshold") else "-")
+    return (f"| [{result['preset']}]({name}.md) | {result['threshold']:.0%} | {len(old['per_seed'])} | "
+            f"{side(old_label, old)} | {side(new_label, new)} | {to} | {r['run']}x |")
+
+
+def write_index(out: Path) -> None:
+    """``OUT/README.md``: every comparison in ``out``, old and new side by side, with its ratio."""
+    lines = ["# Time to success: old against new, each from one run", "",
+             "Each row is one `python benchmarks/time_to_success.py ... --against COMMIT` (or `--compare-set`) run, its "
+             "own markdown linked: old and new trained alternately, seed by seed, on this machine. Seconds: mean "
+             "wall-clock to the first validation evaluation at the threshold; test: best.pt on 100 test-block episodes.",
+             "", "| preset | threshold | seeds | old (or plain) | new (or variant) | speed-up to threshold | whole run |",
+             "|---|---|---|---|---|---|---|"]
+    for path in sorted(out.glob("*.json")):
+        line = index_line(path.stem, json.loads(path.read_text()))
+        if line:
+            lines.append(line)
+    (out / "README.md").write_text("\n".join(lines) + "\n")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("preset")
@@ -211,6 +250,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--episodes", type=int, default=100, help="test episodes per seed (default: 100)")
     which = ap.add_mutually_exclusive_group()
     which.add_argument("--against", metavar="COMMIT", help="also train with COMMIT's code, alternating seed by seed")
+    ap.add_argument("--against-preset", metavar="NAME", help="the preset the old side trains (default: the same)")
     ap.add_argument("--against-limit", type=float, metavar="SECONDS",
                     help="stop the old side's training after this much wall-clock (the ratio becomes a lower bound)")
     which.add_argument("--compare-set", action="append", default=[], metavar="TABLE.KEY=VALUE",
@@ -220,29 +260,29 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs", default="runs/tts")
     ap.add_argument("--out", default="results/time_to_success")
     args = ap.parse_args(argv)
-    if args.against_limit is not None and not args.against:
-        ap.error("--against-limit needs --against")
+    if (args.against_limit is not None or args.against_preset) and not args.against:
+        ap.error("--against-limit and --against-preset need --against")
     runs = Path(args.runs)
-    # label: (code, --set items, folder); the old (or plain) side first, then the new, each seed
-    sides = {"this tree": (ROOT, args.sets, "head")}
+    # label: (code, preset, --set items, folder); the old (or plain) side first, then the new, each seed
+    sides = {"this tree": (ROOT, args.preset, args.sets, "head")}
     if args.against:
         old = tree_for(args.against, runs)
-        sides = {args.against: (old, args.sets, old.name), **sides}
+        sides = {args.against: (old, args.against_preset or args.preset, args.sets, old.name), **sides}
     if args.compare_set:
         variant = "with " + " ".join(args.compare_set)
-        sides = {**sides, variant: (ROOT, [*args.sets, *args.compare_set],
+        sides = {**sides, variant: (ROOT, args.preset, [*args.sets, *args.compare_set],
                                     "head+" + "+".join(s.replace("=", "-") for s in args.compare_set))}
     per_tree: dict[str, list[dict]] = {label: [] for label in sides}
     for seed in args.seeds:
-        for label, (tree, sets, name) in sides.items():
-            folder = runs / name / args.preset / f"seed-{seed}"
+        for label, (tree, preset, sets, name) in sides.items():
+            folder = runs / name / preset / f"seed-{seed}"
             limit = args.against_limit if label == args.against else None
-            row = run_seed(tree, args.preset, seed, folder.resolve(), args.threshold, args.episodes, sets, limit)
+            row = run_seed(tree, preset, seed, folder.resolve(), args.threshold, args.episodes, sets, limit)
             per_tree[label].append(row)
             print(f"{label} seed {seed}: threshold at {row['reached']}, test {row['test_success']}", flush=True)
     result = {"preset": args.preset, "threshold": args.threshold, "episodes": args.episodes, "machine": machine(),
               "command": "python benchmarks/time_to_success.py " + " ".join(argv if argv is not None else sys.argv[1:]),
-              "trees": {k: {"summary": summarise(v), "per_seed": v} for k, v in per_tree.items()}}
+              "trees": {k: {"summary": summarise(v), "per_seed": v, "preset": sides[k][1]} for k, v in per_tree.items()}}
     if args.against or args.compare_set:
         old_label, new_label = list(sides)
         old, new = (result["trees"][k]["summary"] for k in (old_label, new_label))
@@ -259,6 +299,7 @@ def main(argv: list[str] | None = None) -> int:
         "__" + "_".join(s.split("=")[0] for s in args.compare_set) if args.compare_set else "")
     (out / f"{stem}.json").write_text(json.dumps(result, indent=1))
     (out / f"{stem}.md").write_text(table(result))
+    write_index(out)
     print(table(result))
     return 0
 

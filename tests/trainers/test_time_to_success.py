@@ -62,3 +62,19 @@ def test_a_stopped_old_side_makes_the_speed_up_a_lower_bound():
     text = tts.table(result)
     assert "at least 3.0x to the threshold" in text and "no seed tested" in text
     assert "1 stopped by the limit first" in text
+
+
+def test_the_index_sets_each_comparison_beside_its_ratio(tmp_path):
+    side = {"summary": tts.summarise([{"seed": 0, "reached": {"step": 10, "seconds": 300.0}, "train_seconds": 400.0,
+                                       "test_success": 1.0}]), "per_seed": [{}]}
+    old = {"summary": tts.summarise([{"seed": 0, "reached": None, "stopped_after_seconds": 1800.0,
+                                      "train_seconds": 1800.0, "test_success": None}]), "per_seed": [{}],
+           "preset": "t/old"}
+    (tmp_path / "t__new__vs_abc.json").write_text(json.dumps(
+        {"preset": "t/new", "threshold": 0.99, "against": "abc", "trees": {"abc": old, "this tree": side},
+         "ratio": {"to_threshold": None, "to_threshold_at_least": 6.0, "run": 4.5}}))
+    (tmp_path / "plain.json").write_text(json.dumps({"preset": "p", "threshold": 1.0, "trees": {"this tree": side}}))
+    tts.write_index(tmp_path)
+    rows = [x for x in (tmp_path / "README.md").read_text().splitlines() if x.startswith("| [")]
+    assert rows == ["| [t/new](t__new__vs_abc.md) | 99% | 1 | abc `t/old`: not within 1800 s | this tree `t/new`: 300 s, "
+                    "test 100% | at least 6.0x | 4.5x |"]
