@@ -44,13 +44,8 @@ def number_of(text: str) -> float | None:
     duration = _DURATION.search(text)
     if duration:
         return 60.0 * int(duration.group(1)) + int(duration.group(2) or 0)
-    found = _NUMBER.search(text)
-    if found is None:
-        return None
-    try:
-        return float(found.group().replace(",", ""))
-    except ValueError:
-        return None
+    found = _NUMBER.search(text)  # digits and commas, then an optional fraction: always a float once commas go
+    return None if found is None else float(found.group().replace(",", ""))
 
 
 def number_ranks(elements: list[dict[str, Any]]) -> np.ndarray:
