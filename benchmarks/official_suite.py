@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -150,6 +151,34 @@ def _train_seconds(row: dict) -> str:
     return f"{sum(seconds) / len(seconds):.0f}" if seconds else ""
 
 
+WHY = "why.json"
+"""Beside a table's rows: ``{task: {"version": N, "why": "...", "reports": ["results/failures/X.md", ...]}}``, the
+reason a row is below the QWeb paper or CC-Net, written from its sorted failure analysis (``benchmarks/failures.py``)."""
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def below_published(rows: list[dict], why: dict, out: Path) -> list[str]:
+    """Every row below the QWeb paper or CC-Net with its reason and analysis, or that it has none yet."""
+    lines = []
+    for row in sorted(rows, key=lambda r: r["task"]):
+        mean = round(100 * row["summary"]["mean"], 1)
+        under = [f"{head} {p:.0f}" for key, head, f in (COLUMNS[0], COLUMNS[2])
+                 if (p := _published(row["task"], key, f)) is not None and mean < round(p, 1)]
+        if not under:
+            continue
+        entry = why.get(row["task"])
+        head = f"- **{row['task']}** {mean:.1f} ({', '.join(under)}): "
+        if entry is None:
+            lines.append(head + "no failure analysis yet.")
+            continue
+        links = ", ".join(f"[analysis]({os.path.relpath(ROOT / r, out.resolve())})" for r in entry["reports"])
+        stale = ("" if entry.get("version") == row.get("version")
+                 else f" (the analysis is of version {entry.get('version')}; the row is version {row.get('version')})")
+        lines.append(head + entry["why"] + f" {links}{stale}")
+    return ["", "Rows below the QWeb paper or CC-Net, and why (each from a sorted failure analysis, "
+            "`benchmarks/failures.py`, of that row's preset version):", *lines] if lines else []
+
+
 BEGIN, END = "<!-- official_suite.py table: begin -->", "<!-- official_suite.py table: end -->"
 
 
@@ -181,7 +210,8 @@ def without_row(rows: list[dict]) -> list[str]:
 
 def write_table(out: Path) -> None:
     """``OUT/README.md`` from every task's JSON; the paper rows' short table into the README too."""
-    rows = [json.loads(p.read_text()) for p in sorted(out.glob("*.json"))]
+    rows = [json.loads(p.read_text()) for p in sorted(out.glob("*.json")) if p.name != WHY]
+    why = json.loads((out / WHY).read_text()) if (out / WHY).exists() else {}
     if out.name == "paper":
         update_readme(README, short_table(rows), BEGIN, END)
     (out / "README.md").write_text("\n".join([
@@ -190,7 +220,7 @@ def write_table(out: Path) -> None:
         "preset). Success: raw reward +1 on 100 test-block episodes per training seed, each seed's best.pt chosen "
         "on the validation block. Published figures: benchmarks/official_anchors.json (CC-Net and human are mean "
         "scores, here in percent). Train seconds: wall-clock of training on this machine, often beside other work.",
-        "", *table(rows), *(without_row(rows) if out.name == "general" else [])]) + "\n")
+        "", *table(rows), *below_published(rows, why, out), *(without_row(rows) if out.name == "general" else [])]) + "\n")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -151,3 +151,31 @@ def test_the_sweep_table_names_every_task_without_a_row_and_why(suite_py):
     assert any(line.startswith("- click-checkboxes-large: not run, it names 8 to 13 boxes") for line in lines)
     assert lines[-1].startswith("- not yet run (2): ")
     assert suite_py.without_row([{"task": task} for task in sweep]) == []
+
+
+def test_every_row_below_the_paper_or_cc_net_gives_its_reason_or_says_it_has_none(suite_py, tmp_path):
+    def summary(mean):
+        return {"mean": mean, "min": mean, "max": mean, "seeds": 1}
+
+    rows = [{"task": "click-button", "version": 5, "summary": summary(1.0)},  # at the paper and CC-Net: no line
+            {"task": "click-link", "version": 5, "summary": summary(0.99)},  # CC-Net 99, the paper 100
+            {"task": "choose-list", "version": 5, "summary": summary(0.5)},
+            {"task": "email-inbox", "version": 5, "summary": summary(0.9)}]
+    why = {"choose-list": {"version": 5, "why": "It clicks the wrong option.", "reports": ["results/failures/x.md"]},
+           "email-inbox": {"version": 4, "why": "Forwarding.", "reports": ["results/failures/y.md"]}}
+    out = suite_py.ROOT / "results" / "official" / "general"
+    lines = suite_py.below_published(rows, why, out)
+    assert lines[2:] == [
+        "- **choose-list** 50.0 (CC-Net 99): It clicks the wrong option. [analysis](../../failures/x.md)",
+        "- **click-link** 99.0 (QWeb paper 100): no failure analysis yet.",
+        "- **email-inbox** 90.0 (CC-Net 100): Forwarding. [analysis](../../failures/y.md) "
+        "(the analysis is of version 4; the row is version 5)"]
+    assert suite_py.below_published(rows[:1], why, out) == []
+
+
+def test_the_official_tables_reasons_name_analyses_that_exist(suite_py):
+    for table in ("general", "paper"):
+        path = suite_py.ROOT / "results" / "official" / table / suite_py.WHY
+        for task, entry in json.loads(path.read_text()).items() if path.exists() else ():
+            assert entry["why"] and entry["reports"], task
+            assert all((suite_py.ROOT / r).exists() for r in entry["reports"]), task
