@@ -56,6 +56,8 @@ class QWebConfig:
     """A month's name or abbreviation reads with its number after it, in instruction and page ("October" is "october 10")."""
     number_ranks: bool = False
     """Each element also carries whether its number is the least / the greatest of its tag and class (``agent.numbers``)."""
+    superlatives: bool = False
+    """Each element also carries whether it lies in the record of the number asked for by "cheapest", "shortest", ..."""
 
     def __post_init__(self) -> None:
         """Reject sizes the network cannot use, before anything is built.

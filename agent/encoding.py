@@ -15,7 +15,7 @@ import numpy as np
 import torch
 
 from agent.matching import N_SIMILARITIES, SIMILARITIES, Matches, Slots, field_within, match_words
-from agent.numbers import number_ranks, with_month_numbers
+from agent.numbers import number_ranks, superlative_records, with_month_numbers
 from agent.vocab import Vocabulary, tokenize
 from browser_env.elements import ELEMENT_ATTRIBUTES, takes_text
 from browser_env.elements import TEXT_INPUT_TYPES as TEXT_INPUT_TYPES  # re-exported for agent.encoding users
@@ -35,8 +35,8 @@ N_SHALLOW = 2 * len(ATTRIBUTES) * N_SIMILARITIES
 
 
 def flag_count(config: QWebConfig) -> int:
-    """Flag features per element: N_FLAGS, "acted" with ``acted_flag``, "least" and "greatest" with ``number_ranks``."""
-    return N_FLAGS + int(config.acted_flag) + 2 * int(config.number_ranks)
+    """Flag features per element: N_FLAGS, then "acted", "least" and "greatest", "in the asked record" where configured."""
+    return N_FLAGS + int(config.acted_flag) + 2 * int(config.number_ranks) + int(config.superlatives)
 
 
 def shallow_feature_index(part: str, attribute: str, similarity: str) -> int:
@@ -225,10 +225,13 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
     index_of = {r: i for i, r in enumerate(refs)}
     parent = np.array([index_of.get(int(el["parent"]), -1) for el in elements], dtype=np.int16)
     ranks = number_ranks(elements) if config.number_ranks else None
+    words = [w for f in obs["fields"] for part in ("key", "value") for w in tokenize(str(f[part]))]
+    asked = superlative_records(elements, parent, words) if config.superlatives else None
     for i, el in enumerate(elements):
         interactive, text_like = str(el.get("tag", "")) in INTERACTIVE_TAGS, takes_text(el)
         flags[i] = [int(bool(el.get(k, 0))) for k in FLAGS] + [interactive, text_like] + (
-            [int(bool(el.get("acted", 0)))] if config.acted_flag else []) + ([*ranks[i]] if ranks is not None else [])
+            [int(bool(el.get("acted", 0)))] if config.acted_flag else []) + ([*ranks[i]] if ranks is not None else []) + (
+            [asked[i]] if asked is not None else [])
         allowed[i] = bool(el.get("visible", 1)) and (bool(el.get("leaf", 0)) or interactive)
         typeable[i] = text_like
         attributes = [words_of(str(el.get(name, "")), config.keep_case) for name in ATTRIBUTES]

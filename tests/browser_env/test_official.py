@@ -245,6 +245,7 @@ def test_book_flight_is_bookable_within_its_steps_and_reports_its_potential(brow
     # the date picked on the calendar, the results of that search; the right flight is the reward.
     import re
 
+    from agent import QWebConfig, Vocabulary, encode_observation
     from agent.numbers import number_ranks
 
     env = browser_env.make_env("miniwob:book-flight")
@@ -285,6 +286,12 @@ def test_book_flight_is_bookable_within_its_steps_and_reports_its_potential(brow
         durations = [i for i, e in enumerate(obs["elements"]) if e["class"] == "time-duration"]
         assert {i for _, i in flights if ranks[i][0]} == {i for p, i in flights if p == min(flights)[0]}
         assert {i for i in durations if ranks[i][0]} == {durations[k] for k, m in enumerate(minutes) if m == min(minutes)}
+        # model.superlatives: the instruction's "cheapest" or "shortest" flags the wanted flight's own button
+        enc = encode_observation(obs, Vocabulary(5000), QWebConfig(vocab_size=5000, superlatives=True))
+        asked = {i for _, i in flights if enc.element_flags[i, -1]}
+        wanted = {i for p, i in flights if p == min(flights)[0]} if want["criterion"] == "cheapest" else {
+            flights[k][1] for k, m in enumerate(minutes) if m == min(minutes)}
+        assert asked == wanted and best in asked
         reward, terminated, info = act(lambda e: e is obs["elements"][best])
         assert (reward, terminated, info["success"]) == (1.0, True, True)
         assert len(seen) <= env.unwrapped.max_steps + 1
