@@ -169,9 +169,9 @@ def test_exploring_by_matches_types_a_field_into_the_box_named_like_it_far_more_
         q = QWeb(config)(batch)
     director_box, genre_box = 2, 6  # "Director Name" -> field 1, "Movie Genre" -> field 0
 
-    def shares(explore_matches: float) -> tuple[float, float]:
+    def shares(explore_matches: float, explore_uniform: float = 0.0) -> tuple[float, float]:
         gen = torch.Generator().manual_seed(1)
-        dqn = DQNConfig(explore_matches=explore_matches)
+        dqn = DQNConfig(explore_matches=explore_matches, explore_uniform=explore_uniform)
         rows = torch.cat([behaviour_actions(q, dqn, 1.0, gen, batch) for _ in range(500)])  # every row explores
         right = ((rows[:, 0] == director_box) & (rows[:, 1] == 1) & (rows[:, 2] == 1)) | (
             (rows[:, 0] == genre_box) & (rows[:, 1] == 1) & (rows[:, 2] == 0))
@@ -182,5 +182,7 @@ def test_exploring_by_matches_types_a_field_into_the_box_named_like_it_far_more_
     matched, matched_allowed = shares(10.0)
     assert uniform_allowed == matched_allowed == 1.0  # both draw allowed actions only
     assert uniform < 0.06 and matched > 4 * uniform, (uniform, matched)
+    half, half_allowed = shares(10.0, 0.5)  # half the random actions uniform: between the two
+    assert half_allowed == 1.0 and uniform < half < matched and abs(half - (uniform + matched) / 2) < 0.05, (half,)
     with pytest.raises(ValueError, match="needs the observation batch"):
         behaviour_actions(q, DQNConfig(explore_matches=1.0), 1.0, torch.Generator())

@@ -190,7 +190,8 @@ def behaviour_actions(q: QOutput, config: DQNConfig, eps: float, gen: torch.Gene
     "softmax" samples each level from softmax(Q / temperature) as Algorithm 2 does;
     "epsilon" takes a random allowed action with probability eps, else the greedy one
     (``DQNConfig.greedy``): uniform, or favouring the instruction's matches
-    (``DQNConfig.explore_matches``; needs ``batch``, the observations ``q`` is of). A batch of
+    (``DQNConfig.explore_matches``, less the uniform share ``explore_uniform``; needs ``batch``, the
+    observations ``q`` is of). A batch of
     one draws exactly the random numbers :func:`behaviour_action` does.
     """
     if config.exploration == "softmax":
@@ -205,6 +206,9 @@ def behaviour_actions(q: QOutput, config: DQNConfig, eps: float, gen: torch.Gene
         return greedy
     if config.explore_matches > 0:
         random = matched_random_actions(q, match_prior(batch), config.explore_matches, gen)
+        if config.explore_uniform > 0:  # drawn only then: a run without it keeps its random numbers
+            plain = torch.rand(q.q_element.shape[0], generator=gen) < config.explore_uniform
+            random = torch.where(plain[:, None], select_actions(q, "epsilon", epsilon=1.0, generator=gen), random)
     else:
         random = select_actions(q, "epsilon", epsilon=1.0, generator=gen)
     return torch.where(explore[:, None], random, greedy)

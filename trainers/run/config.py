@@ -129,6 +129,8 @@ class DQNConfig:
     """Softmax temperature of the behaviour policy (softmax mode)."""
     explore_matches: float = bounded(0.0, ge=0, le=1000)
     """Epsilon mode: random actions favour what the instruction names, each weighted 1 + this x its match (0: uniform)."""
+    explore_uniform: float = bounded(0.0, ge=0, le=1)
+    """With explore_matches, this share of the random actions is drawn uniformly still (a Submit no field names)."""
     greedy: Literal["composite", "hierarchical"] = "composite"
     """Greedy action: argmax of the composite Q (what the max target assumes) or level by level (paper section 3)."""
     avoid_noops: bool = False
