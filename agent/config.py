@@ -58,6 +58,8 @@ class QWebConfig:
     """Each element also carries whether its number is the least / the greatest of its tag and class (``agent.numbers``)."""
     superlatives: bool = False
     """Each element also carries whether it lies in the record of the number asked for by "cheapest", "shortest", ..."""
+    exact_text: bool = False
+    """Each element also carries whether its whole text is an instruction value, punctuation kept ("in." is not "in")."""
 
     def __post_init__(self) -> None:
         """Reject sizes the network cannot use, before anything is built.

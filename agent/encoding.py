@@ -35,8 +35,18 @@ N_SHALLOW = 2 * len(ATTRIBUTES) * N_SIMILARITIES
 
 
 def flag_count(config: QWebConfig) -> int:
-    """Flag features per element: N_FLAGS, then "acted", "least" and "greatest", "in the asked record" where configured."""
-    return N_FLAGS + int(config.acted_flag) + 2 * int(config.number_ranks) + int(config.superlatives)
+    """Flags per element: N_FLAGS, then "acted", "least", "greatest", "in the asked record", "is a value" as configured."""
+    return (N_FLAGS + int(config.acted_flag) + 2 * int(config.number_ranks) + int(config.superlatives)
+            + int(config.exact_text))
+
+
+def whole_text_values(elements: list[dict[str, Any]], fields: list[dict[str, Any]], fold: bool) -> list[int]:
+    """Per element, 1 where its whole text (trimmed) is a field's value: punctuation counts, and case unless ``fold``."""
+    def norm(text: Any) -> str:
+        return " ".join(str(text).split()).casefold() if fold else " ".join(str(text).split())
+
+    values = {norm(f["value"]) for f in fields} - {""}
+    return [int(norm(el.get("text", "")) in values) for el in elements]
 
 
 def shallow_feature_index(part: str, attribute: str, similarity: str) -> int:
@@ -227,11 +237,12 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
     ranks = number_ranks(elements) if config.number_ranks else None
     words = [w for f in obs["fields"] for part in ("key", "value") for w in tokenize(str(f[part]))]
     asked = superlative_records(elements, parent, words) if config.superlatives else None
+    exact = whole_text_values(elements, obs["fields"], fold or not config.keep_case) if config.exact_text else None
     for i, el in enumerate(elements):
         interactive, text_like = str(el.get("tag", "")) in INTERACTIVE_TAGS, takes_text(el)
         flags[i] = [int(bool(el.get(k, 0))) for k in FLAGS] + [interactive, text_like] + (
             [int(bool(el.get("acted", 0)))] if config.acted_flag else []) + ([*ranks[i]] if ranks is not None else []) + (
-            [asked[i]] if asked is not None else [])
+            [asked[i]] if asked is not None else []) + ([exact[i]] if exact is not None else [])
         allowed[i] = bool(el.get("visible", 1)) and (bool(el.get("leaf", 0)) or interactive)
         typeable[i] = text_like
         attributes = [words_of(str(el.get(name, "")), config.keep_case) for name in ATTRIBUTES]

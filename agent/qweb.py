@@ -158,8 +158,8 @@ class QWeb(nn.Module):
         if self.config.value_match:
             parts.append(inputs.value_held)  # (K, 1)
         # Last, so --init-from a run without them appends.
-        if self.config.acted_flag or self.config.number_ranks or self.config.superlatives:
-            parts.append(inputs.element_flags[:, N_FLAGS:])  # (K, acted [+ least, greatest] [+ asked record])
+        if flag_count(self.config) > N_FLAGS:
+            parts.append(inputs.element_flags[:, N_FLAGS:])  # (K, acted [+ least, greatest] [+ asked record] [+ is a value])
         x = torch.cat(parts, -1)  # (K, 2d + flags [+ 1])
         # Linearised tree in document pre-order (section 4.1, "Encoding DOM Trees").
         plan = inputs.lstm

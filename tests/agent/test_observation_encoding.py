@@ -8,7 +8,7 @@ import pytest
 import torch
 from qweb_obs import buttons, element, login_form, observation
 
-from agent import QWebConfig, Vocabulary, collate, encode_observation
+from agent import QWeb, QWebConfig, Vocabulary, collate, encode_observation
 from agent.encoding import ATTRIBUTES, N_SHALLOW, shallow_feature_index
 
 CONFIG = QWebConfig(vocab_size=1000)
@@ -158,6 +158,25 @@ def test_keep_case_tells_okay_from_okay() -> None:
     kept = encode_observation(obs, Vocabulary(1000), dataclasses.replace(CONFIG, keep_case=True))
     assert rows(kept) == [2]  # only the button written as the instruction writes it
     assert not torch.equal(kept.element_tokens[1], kept.element_tokens[2])
+
+
+def test_exact_text_tells_a_link_from_the_same_word_with_a_full_stop() -> None:
+    # Official click-link: the links "in" and "in." on one page, and the instruction asks for "in";
+    # the words of both are "in", so every word feature matches them alike.
+    obs = buttons("in", ["in.", "in"], 1)
+    plain = encode_observation(obs, Vocabulary(1000), CONFIG)
+    assert torch.equal(plain.element_tokens[1], plain.element_tokens[2]) and torch.equal(
+        plain.element_flags[1], plain.element_flags[2])
+    for config in (dataclasses.replace(CONFIG, exact_text=True),
+                   dataclasses.replace(CONFIG, exact_text=True, keep_case=True, fold_matches=True)):
+        enc = encode_observation(obs, Vocabulary(1000), config)
+        assert enc.element_flags.shape[1] == plain.element_flags.shape[1] + 1
+        assert enc.element_flags[:, -1].tolist() == [0, 0, 1]  # the form, "in.", then "in"
+        q = QWeb(config)(collate([enc]))  # the network takes the extra flag
+        assert torch.isfinite(q.q_element[q.element_mask]).all()
+    kept = encode_observation(buttons("In", ["in", "In"], 1), Vocabulary(1000), dataclasses.replace(
+        CONFIG, exact_text=True, keep_case=True))
+    assert kept.element_flags[:, -1].tolist() == [0, 0, 1]  # case kept: only "In"
 
 
 def test_value_slots_embed_a_named_word_as_its_field_not_as_itself() -> None:

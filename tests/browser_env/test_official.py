@@ -121,6 +121,27 @@ def test_success_is_the_raw_reward_and_the_page_timer_never_expires(browser):
 
 
 @pytest.mark.browser
+def test_exact_text_flags_the_link_named_with_its_full_stop_kept(browser):
+    # Validation seed 1000005053 of click-link shows the links "in" and "in." and asks for "in"; the
+    # general preset's version 5 clicked "in." (results/failures/official_general5_click-link_seed0.md).
+    from agent import QWebConfig, Vocabulary, encode_observation
+
+    env = browser_env.make_env("miniwob:click-link")
+    try:
+        obs, _ = env.reset(seed=1000005053)
+        assert [f["value"] for f in obs["fields"]] == ["in"]
+        links = {e["text"]: i for i, e in enumerate(obs["elements"]) if e["text"] in ("in", "in.")}
+        assert set(links) == {"in", "in."}
+        config = QWebConfig(vocab_size=5000, keep_case=True, fold_matches=True, exact_text=True)
+        flagged = encode_observation(obs, Vocabulary(5000), config).element_flags[:, -1]
+        assert [i for i, f in enumerate(flagged.tolist()) if f] == [links["in"]]
+        obs, reward, terminated, _, info = env.step({"element": links["in"], "kind": 0, "field": 0})
+        assert (reward, terminated, info["success"]) == (1.0, True, True)
+    finally:
+        env.close()
+
+
+@pytest.mark.browser
 def test_a_wrong_answer_fails(browser):
     env = browser_env.make_env("miniwob:click-button")
     try:
