@@ -60,6 +60,8 @@ class QWebConfig:
     """Each element also carries whether it lies in the record of the number asked for by "cheapest", "shortest", ..."""
     exact_text: bool = False
     """Each element also carries whether its whole text is an instruction value, punctuation kept ("in." is not "in")."""
+    label_checked: bool = False
+    """Each element also carries whether it is a label whose box inside is checked (a user sees the tick beside it)."""
 
     def __post_init__(self) -> None:
         """Reject sizes the network cannot use, before anything is built.

@@ -35,9 +35,12 @@ N_SHALLOW = 2 * len(ATTRIBUTES) * N_SIMILARITIES
 
 
 def flag_count(config: QWebConfig) -> int:
-    """Flags per element: N_FLAGS, then "acted", "least", "greatest", "in the asked record", "is a value" as configured."""
+    """Flags per element: N_FLAGS, then those configured, in this order.
+
+    "acted", "least" and "greatest", "in the asked record", "is a value", "a label whose box is checked".
+    """
     return (N_FLAGS + int(config.acted_flag) + 2 * int(config.number_ranks) + int(config.superlatives)
-            + int(config.exact_text))
+            + int(config.exact_text) + int(config.label_checked))
 
 
 def whole_text_values(elements: list[dict[str, Any]], fields: list[dict[str, Any]], fold: bool) -> list[int]:
@@ -47,6 +50,15 @@ def whole_text_values(elements: list[dict[str, Any]], fields: list[dict[str, Any
 
     values = {norm(f["value"]) for f in fields} - {""}
     return [int(norm(el.get("text", "")) in values) for el in elements]
+
+
+def labels_checked(elements: list[dict[str, Any]], parent: np.ndarray) -> list[int]:
+    """Per element, 1 where it is a ``<label>`` with a checked element directly inside (its box or radio)."""
+    out = [0] * len(elements)
+    for el, up in zip(elements, parent.tolist(), strict=True):
+        if up >= 0 and el.get("checked") and elements[up].get("tag") == "label":
+            out[up] = 1
+    return out
 
 
 def shallow_feature_index(part: str, attribute: str, similarity: str) -> int:
@@ -238,11 +250,13 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
     words = [w for f in obs["fields"] for part in ("key", "value") for w in tokenize(str(f[part]))]
     asked = superlative_records(elements, parent, words) if config.superlatives else None
     exact = whole_text_values(elements, obs["fields"], fold or not config.keep_case) if config.exact_text else None
+    ticked = labels_checked(elements, parent) if config.label_checked else None
     for i, el in enumerate(elements):
         interactive, text_like = str(el.get("tag", "")) in INTERACTIVE_TAGS, takes_text(el)
         flags[i] = [int(bool(el.get(k, 0))) for k in FLAGS] + [interactive, text_like] + (
             [int(bool(el.get("acted", 0)))] if config.acted_flag else []) + ([*ranks[i]] if ranks is not None else []) + (
-            [asked[i]] if asked is not None else []) + ([exact[i]] if exact is not None else [])
+            [asked[i]] if asked is not None else []) + ([exact[i]] if exact is not None else []) + (
+            [ticked[i]] if ticked is not None else [])
         allowed[i] = bool(el.get("visible", 1)) and (bool(el.get("leaf", 0)) or interactive)
         typeable[i] = text_like
         attributes = [words_of(str(el.get(name, "")), config.keep_case) for name in ATTRIBUTES]

@@ -159,7 +159,7 @@ class QWeb(nn.Module):
             parts.append(inputs.value_held)  # (K, 1)
         # Last, so --init-from a run without them appends.
         if flag_count(self.config) > N_FLAGS:
-            parts.append(inputs.element_flags[:, N_FLAGS:])  # (K, acted [+ least, greatest] [+ asked record] [+ is a value])
+            parts.append(inputs.element_flags[:, N_FLAGS:])  # (K, the flags beyond N_FLAGS: acted, ranks, ...)
         x = torch.cat(parts, -1)  # (K, 2d + flags [+ 1])
         # Linearised tree in document pre-order (section 4.1, "Encoding DOM Trees").
         plan = inputs.lstm

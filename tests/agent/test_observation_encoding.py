@@ -179,6 +179,25 @@ def test_exact_text_tells_a_link_from_the_same_word_with_a_full_stop() -> None:
     assert kept.element_flags[:, -1].tolist() == [0, 0, 1]  # case kept: only "In"
 
 
+def test_label_checked_shows_a_labels_tick_on_the_label_itself() -> None:
+    # Official click-checkboxes: each box sits inside its label, and clicking the label toggles it;
+    # only the box shows `checked`, so a policy looking at the label cannot tell whether it is ticked.
+    def page(ticked: list[int]) -> dict:
+        els = [element(0, tag="div", leaf=0, id="area")]
+        for i, word in enumerate(("hK", "Nps")):
+            els += [element(1 + 2 * i, 0, 1, tag="label", text=word, leaf=0),
+                    element(2 + 2 * i, 1 + 2 * i, 2, tag="input", type="checkbox", checked=int(i in ticked))]
+        return observation([("target 0", "hK")], els + [element(5, 0, 1, tag="button", text="Submit")])
+
+    config = dataclasses.replace(CONFIG, label_checked=True)
+    flags = lambda obs: encode_observation(obs, Vocabulary(1000), config).element_flags[:, -1].tolist()  # noqa: E731
+    assert flags(page([])) == [0, 0, 0, 0, 0, 0]
+    assert flags(page([0])) == [0, 1, 0, 0, 0, 0]  # hK's label; the box keeps its own `checked` flag
+    assert flags(page([0, 1])) == [0, 1, 0, 1, 0, 0]
+    q = QWeb(config)(collate([encode_observation(page([1]), Vocabulary(1000), config)]))
+    assert torch.isfinite(q.q_element[q.element_mask]).all()
+
+
 def test_value_slots_embed_a_named_word_as_its_field_not_as_itself() -> None:
     # navigate-tree: a seed failed every episode that asked for one of its 72 names; with slots
     # the target's words get the field's slot wherever they occur, whatever the name.

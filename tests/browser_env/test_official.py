@@ -142,6 +142,29 @@ def test_exact_text_flags_the_link_named_with_its_full_stop_kept(browser):
 
 
 @pytest.mark.browser
+def test_label_checked_follows_the_box_inside_the_label_as_clicks_toggle_it(browser):
+    # Validation seed 1000005004 of click-checkboxes: the general preset's version 5 ticked the box,
+    # then clicked its label, which unticked it (results/failures/official_general5_click-checkboxes_seed0.md).
+    from agent import QWebConfig, Vocabulary, encode_observation
+
+    config = QWebConfig(vocab_size=5000, label_checked=True)
+    env = browser_env.make_env("miniwob:click-checkboxes")
+    try:
+        obs, _ = env.reset(seed=1000005004)
+        label = next(i for i, e in enumerate(obs["elements"]) if e["tag"] == "label")
+        box = next(i for i, e in enumerate(obs["elements"]) if e["parent"] == obs["elements"][label]["ref"])
+        ticked = []
+        for target in (None, box, label):
+            if target is not None:
+                obs, *_ = env.step({"element": target, "kind": 0, "field": 0})
+            flags = encode_observation(obs, Vocabulary(5000), config).element_flags[:, -1].tolist()
+            ticked.append((bool(obs["elements"][box]["checked"]), [i for i, f in enumerate(flags) if f]))
+        assert ticked == [(False, []), (True, [label]), (False, [])]
+    finally:
+        env.close()
+
+
+@pytest.mark.browser
 def test_a_wrong_answer_fails(browser):
     env = browser_env.make_env("miniwob:click-button")
     try:
