@@ -14,8 +14,8 @@ failure into one of three kinds, from the episode's own counters:
   the goal.
 
 With ``--inet`` the episodes are MetaQWeb's INET-generated tasks on the same page. Writes
-``OUT/NAME.json`` (every failed episode, with its seed and fields, for ``qweb record --seed``)
-and ``OUT/NAME.md``.
+``OUT/NAME.json`` (every failed episode, with its seed, fields and the actions it took, for
+``qweb record --seed``) and ``OUT/NAME.md`` (the actions of the first 20 failures, one line each).
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ from trainers.evaluation.bench import machine
 from trainers.evaluation.experiment import evaluate_greedy
 
 TEST_SEED = 10_000_000  # the benchmarks' held-out test block (benchmarks/bookflight.py, metaqweb.py)
+SHOWN = 20  # failed episodes whose steps the Markdown lists (the JSON keeps every one)
 KINDS = ("every goal item held, never submitted", "ran out of steps, goal items missing", "ended early, goal not held")
 
 
@@ -91,8 +92,13 @@ def markdown(report: dict[str, Any]) -> str:
         "| seed | fields | steps | most goal items held at once | how it failed |", "|---|---|---|---|---|",
         *(f"| {r['seed']} | {', '.join(f'{k}={v}' for k, v in r['fields'].items())} | {r['steps']} | "
           f"{100 * r['potential_max']:.0f}% | {r['kind']} |" for r in a["failed"]), "",
-        "Replay one: `qweb record --task TASK --policy CKPT --seed SEED --episodes 1 --out DIR`.", "",
     ]
+    traced = [r for r in a["failed"] if r.get("actions")][:SHOWN]
+    if traced:
+        first = f" (the first {SHOWN})" if len(a["failed"]) > SHOWN else ""
+        lines += [f"What each failed episode did, step by step{first}:",
+                  "", *(f"- {r['seed']}: " + "; ".join(r["actions"]) for r in traced), ""]
+    lines += ["Replay one: `qweb record --task TASK --policy CKPT --seed SEED --episodes 1 --out DIR`.", ""]
     return "\n".join(lines)
 
 
@@ -117,7 +123,7 @@ def main() -> None:
         target, kwargs = env_id(meta_task(args.task)), {"inet": args.inet}
     t0 = time.perf_counter()
     result = evaluate_greedy(target, args.policy, args.episodes, args.seed, avoid_loops=args.avoid_loops,
-                             per_episode=True, **kwargs)
+                             per_episode=True, trace=True, **kwargs)
     command = "python benchmarks/failures.py " + " ".join(
         f"--{k.replace('_', '-')} {v}" if v is not True else f"--{k.replace('_', '-')}"
         for k, v in vars(args).items() if v not in (None, False))

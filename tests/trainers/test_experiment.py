@@ -36,6 +36,11 @@ def test_train_continue_evaluate_and_read(tmp_path):
     rows = evaluate_greedy(env_id("click-test"), out / "checkpoint.pt", 4, 10_000_000, per_episode=True)["per_episode"]
     assert [r["seed"] for r in rows] == list(range(10_000_000, 10_000_004))  # the episodes asked for, in order
     assert ev["success_rate"] == sum(r["success"] for r in rows) / 4  # the rate recounts from its rows
+    traced = evaluate_greedy(env_id("click-test"), out / "checkpoint.pt", 4, 10_000_000, per_episode=True,
+                             trace=True)["per_episode"]
+    assert [r["success"] for r in traced] == [r["success"] for r in rows] and "actions" not in rows[0]
+    for row in traced:  # one line per step, in words: click-test's only action is a click on an element
+        assert len(row["actions"]) == row["steps"] and all(a.startswith("click <") for a in row["actions"]), row
     cli = subprocess.run([sys.executable, "-m", "trainers.cli.main", "eval", "--task", "click-test", "--policy",
                           str(out / "checkpoint.pt"), "--episodes", "4", "--seed", "10000000", "--json"],
                          capture_output=True, text=True, timeout=300)
@@ -53,7 +58,10 @@ def test_train_continue_evaluate_and_read(tmp_path):
     assert sum(v["episodes"] for v in shapes.values()) == 4 and all(k.startswith("target: ") for k in shapes)
     for row in report["failed"]:
         assert row["step_limit"] == row["kind"].startswith(("every", "ran out"))
-    assert "| how it failed |" in (tmp_path / "fail" / "small.md").read_text()
+        assert len(row["actions"]) == row["steps"]  # what it did, for the reasons written from the report
+    md = (tmp_path / "fail" / "small.md").read_text()
+    assert "| how it failed |" in md
+    assert all(f"- {row['seed']}: {'; '.join(row['actions'])}" in md for row in report["failed"])
     bad = subprocess.run([sys.executable, str(script), "--policy", str(tmp_path / "none.pt"), "--task", "click-test",
                           "--name", "x"], capture_output=True, text=True, timeout=60)
     assert bad.returncode != 0 and "no such file" in bad.stderr

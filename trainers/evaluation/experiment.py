@@ -45,7 +45,7 @@ def train_run(argv: list[str], out: str | Path) -> None:
 
 
 def evaluate_greedy(env_id: str, checkpoint: str | Path, episodes: int, seed: int, avoid_loops: bool = False,
-                    per_episode: bool = False, **env_kwargs: Any) -> dict[str, Any]:
+                    per_episode: bool = False, trace: bool = False, **env_kwargs: Any) -> dict[str, Any]:
     """Greedy success of a checkpoint on ``episodes`` seeds from ``seed`` (``qweb eval``'s JSON).
 
     Args:
@@ -55,6 +55,7 @@ def evaluate_greedy(env_id: str, checkpoint: str | Path, episodes: int, seed: in
         seed: the first episode's seed (then seed + 1, ...).
         avoid_loops: never repeat an action in a page state (``qweb eval --avoid-loops``).
         per_episode: keep the per-episode rows (dropped by default).
+        trace: the rows also list each step's action in words (``run_episodes``).
         **env_kwargs: more ``gymnasium.make`` arguments (the meta env's ``inet``); the pages
             are observed as the checkpoint's run observed them (its ``element_cap`` and
             ``label_names``) unless these say otherwise.
@@ -68,7 +69,7 @@ def evaluate_greedy(env_id: str, checkpoint: str | Path, episodes: int, seed: in
     policy = make_checkpoint_policy(checkpoint, avoid_loops=avoid_loops)
     env = gymnasium.make(env_id, **{**policy.page_kwargs(), **env_kwargs})
     try:
-        result = {**run_episodes(env, policy, episodes, seed), "element_cap": env.unwrapped.element_cap,
+        result = {**run_episodes(env, policy, episodes, seed, trace=trace), "element_cap": env.unwrapped.element_cap,
                   "label_names": env.unwrapped.label_names}
     finally:
         env.close()

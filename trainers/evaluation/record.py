@@ -26,6 +26,7 @@ import torch
 
 from agent.policy import composite_table
 from browser_env.elements import ELEMENT_ATTRIBUTES
+from trainers.evaluation.rollout import describe_action
 
 logger = logging.getLogger(__name__)
 
@@ -146,7 +147,7 @@ def record_episode(env: Any, policy: Any, seed: int, folder: Path) -> dict[str, 
                 "instruction": instruction,
                 "elements": tree,
                 "action": action,
-                "action_text": _describe(action, element, instruction["fields"]),
+                "action_text": describe_action(action, element, instruction["fields"]),
                 "element_bbox": None if element is None else [float(x) for x in element["bbox"]],
                 "q_top": q_top,
                 "reward": round(float(reward), 6),
@@ -165,16 +166,6 @@ def record_episode(env: Any, policy: Any, seed: int, folder: Path) -> dict[str, 
     result = {"seed": seed, "success": bool(info["success"]), "reward": round(total, 6), "steps": step}
     write_report(folder, instruction, rows, result)
     return {**result, "folder": folder.name}
-
-
-def _describe(action: dict, element: dict | None, fields: list[dict]) -> str:
-    if element is None:
-        return f"invalid: element index {action['element']}"
-    target = f"<{element['tag']}> {str(element.get('text') or element.get('id') or '')[:30]!r}"
-    if action["kind"] == 1:
-        value = fields[action["field"]]["value"] if action["field"] < len(fields) else "?"
-        return f"type {value!r} into {target}"
-    return f"click {target}"
 
 
 def _embed(path: Path) -> str:

@@ -60,6 +60,22 @@ class RandomPolicy:
         }
 
 
+def describe_action(action: dict, element: dict | None, fields: list[dict] | tuple[dict, ...]) -> str:
+    """A step's action in words: ``click <a> 'aenean'``, ``type 'nh' into <input> 'password'``."""
+    if element is None:
+        return f"invalid: element index {action['element']}"
+    target = f"<{element['tag']}> {str(element.get('text') or element.get('id') or '')[:30]!r}"
+    if int(action["kind"]) == 1:
+        value = fields[int(action["field"])]["value"] if int(action["field"]) < len(fields) else "?"
+        return f"type {value!r} into {target}"
+    return f"click {target}"
+
+
+def _element_at(obs: dict, action: dict) -> dict | None:
+    elements, i = obs["elements"], int(action["element"])
+    return elements[i] if 0 <= i < len(elements) else None
+
+
 def missing_items(info: dict) -> list[str]:
     """The goal items that do not hold (by name, else field, else selector), from a step's info."""
     goal, held = info.get("goal") or [], info.get("satisfied") or []
@@ -97,6 +113,7 @@ def run_episodes(
     seed: int,
     on_episode: Callable[[dict], None] | None = None,
     reset_options: dict | None = None,
+    trace: bool = False,
 ) -> dict:
     """Run ``episodes`` episodes, episode i on seed ``seed + i``.
 
@@ -108,6 +125,7 @@ def run_episodes(
         on_episode: called with each episode's row as it ends.
         reset_options: ``env.reset`` options for every episode, such as
             ``{"warm_start_p": 0.5}`` (episodes that start warm-started).
+        trace: each row also lists its steps' ``actions`` in words (``describe_action``).
 
     Returns:
         ``{task, policy, episodes, success_rate, mean_reward, mean_steps, browser_crashes,
@@ -131,8 +149,12 @@ def run_episodes(
         start = float(info.get("potential", 0.0))
         missing = missing_items(info)
         truncated, reached = False, start
+        actions: list[str] = []
         while not done:
-            obs, reward, terminated, truncated, info = env.step(policy.act(env, obs, info))
+            action = policy.act(env, obs, info)
+            if trace:
+                actions.append(describe_action(action, _element_at(obs, action), obs["fields"]))
+            obs, reward, terminated, truncated, info = env.step(action)
             total += reward
             steps += 1
             done = terminated or truncated
@@ -140,6 +162,8 @@ def run_episodes(
         row = episode_row(ep_seed, fields, info, total, steps, truncated, start, reached)
         if reset_options:
             row["missing_start"] = missing
+        if trace:
+            row["actions"] = actions
         rows.append(row)
         if on_episode is not None:
             on_episode(row)
