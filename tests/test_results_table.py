@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -179,3 +180,13 @@ def test_the_official_tables_reasons_name_analyses_that_exist(suite_py):
         for task, entry in json.loads(path.read_text()).items() if path.exists() else ():
             assert entry["why"] and entry["reports"], task
             assert all((suite_py.ROOT / r).exists() for r in entry["reports"]), task
+
+
+def test_the_official_tables_link_only_files_of_this_repository(suite_py):
+    # A table rewritten by a copy of the repository elsewhere (a worktree) once linked its analyses there.
+    for table in ("general", "paper"):
+        folder = suite_py.ROOT / "results" / "official" / table
+        for link in re.findall(r"\]\(([^)#]+)\)", (folder / "README.md").read_text()):
+            if "://" not in link:
+                target = (folder / link).resolve()
+                assert target.is_relative_to(suite_py.ROOT) and target.exists(), link
