@@ -157,6 +157,15 @@ reason a row is below the QWeb paper or CC-Net, written from its sorted failure 
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def _repository_of(out: Path) -> Path:
+    """The repository a table folder ``REPO/results/official/TABLE`` is in (this script's, for any other folder).
+
+    A table written by the script of another checkout (a worktree) links the analyses beside the table.
+    """
+    out = out.resolve()
+    return out.parents[2] if out.parent.name == "official" and out.parents[1].name == "results" else ROOT
+
+
 def below_published(rows: list[dict], why: dict, out: Path) -> list[str]:
     """Every row below the QWeb paper or CC-Net with its reason and analysis, or that it has none yet."""
     lines = []
@@ -171,7 +180,7 @@ def below_published(rows: list[dict], why: dict, out: Path) -> list[str]:
         if entry is None:
             lines.append(head + "no failure analysis yet.")
             continue
-        links = ", ".join(f"[analysis]({os.path.relpath(ROOT / r, out.resolve())})" for r in entry["reports"])
+        links = ", ".join(f"[analysis]({os.path.relpath(_repository_of(out) / r, out.resolve())})" for r in entry["reports"])
         stale = ("" if entry.get("version") == row.get("version")
                  else f" (the analysis is of version {entry.get('version')}; the row is version {row.get('version')})")
         lines.append(head + entry["why"] + f" {links}{stale}")
