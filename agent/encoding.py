@@ -247,8 +247,8 @@ def encode_observation(obs: dict[str, Any], vocab: Vocabulary, config: QWebConfi
     index_of = {r: i for i, r in enumerate(refs)}
     parent = np.array([index_of.get(int(el["parent"]), -1) for el in elements], dtype=np.int16)
     ranks = number_ranks(elements) if config.number_ranks else None
-    words = [w for f in obs["fields"] for part in ("key", "value") for w in tokenize(str(f[part]))]
-    asked = superlative_records(elements, parent, words) if config.superlatives else None
+    asked = superlative_records(elements, parent, [w for f in obs["fields"] for part in ("key", "value")
+                                                   for w in tokenize(str(f[part]))]) if config.superlatives else None
     exact = whole_text_values(elements, obs["fields"], fold or not config.keep_case) if config.exact_text else None
     ticked = labels_checked(elements, parent) if config.label_checked else None
     for i, el in enumerate(elements):
